@@ -1,0 +1,229 @@
+//! First-order low-pass filter by the bilinear (Tustin) transform — paper B
+//! eqs. (36)–(41), SPEC §3.2.
+//!
+//! ```text
+//! L(s) = p / (s + p)                                        (36)
+//! s ≈ (2/T)(z − 1)/(z + 1)                                  (38)
+//! R(k) = [pT (S(k) + S(k−1)) − (pT − 2) R(k−1)] / (pT + 2)  (41)
+//! ```
+//!
+//! with `pT = 2π f_c T` as in the paper. The bilinear transform warps
+//! frequency (eq. 39: the analog ω maps to the digital `(2/T) tan(ωT/2)`), so
+//! the paper's filter has its −3 dB point slightly below `f_c`. With
+//! `prewarp = true`, `pT = 2 tan(π f_c T)` and the digital gain at `f_c` is
+//! exactly 1/√2.
+//!
+//! The DC gain is exactly 1 either way: at z = 1, `2pT / (2pT) = 1`.
+
+use crate::Real;
+
+/// Parameters of [`LowPass`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowPassParams<R> {
+    /// Cutoff frequency f_c (Hz), eq. (41). Must be in (0, Nyquist).
+    pub cutoff_hz: R,
+    /// Sample period T (s).
+    pub dt_s: R,
+    /// Pre-warp the cutoff so the digital −3 dB point is exactly `cutoff_hz`.
+    /// The paper does not (false).
+    pub prewarp: bool,
+}
+
+/// Why a parameter set was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite(&'static str),
+    /// A value is outside its allowed range.
+    OutOfRange(&'static str),
+}
+
+impl core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ParamError::NotFinite(k) => write!(f, "{k} must be finite"),
+            ParamError::OutOfRange(k) => write!(f, "{k} is out of range"),
+        }
+    }
+}
+
+/// Checks that `v` is finite and inside `[lo, hi]`.
+pub(crate) fn check_range<R: Real>(
+    name: &'static str,
+    v: R,
+    lo: R,
+    hi: R,
+) -> Result<(), ParamError> {
+    if !v.is_finite() {
+        return Err(ParamError::NotFinite(name));
+    }
+    if v < lo || v > hi {
+        return Err(ParamError::OutOfRange(name));
+    }
+    Ok(())
+}
+
+impl<R: Real> LowPassParams<R> {
+    /// Checks `0 < f_c < 1/(2T)` and `T > 0`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_range("dt_s", self.dt_s, R::EPSILON, R::from_f64(1e3))?;
+        let nyquist = R::HALF / self.dt_s;
+        check_range("cutoff_hz", self.cutoff_hz, R::EPSILON, nyquist)?;
+        if self.cutoff_hz >= nyquist {
+            return Err(ParamError::OutOfRange("cutoff_hz"));
+        }
+        Ok(())
+    }
+
+    /// The product pT of eq. (41), pre-warped if asked.
+    pub fn pt(&self) -> R {
+        let x = R::PI * self.cutoff_hz * self.dt_s;
+        if self.prewarp {
+            R::TWO * x.tan()
+        } else {
+            R::TWO * x
+        }
+    }
+}
+
+/// The discrete low-pass filter of eq. (41).
+#[derive(Debug, Clone, Copy)]
+pub struct LowPass<R> {
+    b: R,
+    a: R,
+    s_prev: R,
+    r_prev: R,
+}
+
+impl<R: Real> LowPass<R> {
+    /// A filter at rest at 0. Call `validate` on the parameters first.
+    pub fn new(p: &LowPassParams<R>) -> Self {
+        let pt = p.pt();
+        Self {
+            b: pt / (pt + R::TWO),
+            a: (pt - R::TWO) / (pt + R::TWO),
+            s_prev: R::ZERO,
+            r_prev: R::ZERO,
+        }
+    }
+
+    /// Resets to the steady state at input = output = `value`.
+    pub fn reset(&mut self, value: R) {
+        self.s_prev = value;
+        self.r_prev = value;
+    }
+
+    /// The last output R(k−1).
+    pub fn output(&self) -> R {
+        self.r_prev
+    }
+
+    /// Filters one sample: returns R(k). A non-finite input is rejected: the
+    /// state is left unchanged and the previous output is returned.
+    #[inline]
+    pub fn update(&mut self, s: R) -> R {
+        let r = self.b * (s + self.s_prev) - self.a * self.r_prev;
+        if !(s.is_finite() && r.is_finite()) {
+            return self.r_prev;
+        }
+        self.s_prev = s;
+        self.r_prev = r;
+        r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GAIN_TOLERANCE: f64 = 2e-3;
+
+    /// Measures the steady-state amplitude gain of the filter at `f_hz`: runs
+    /// a sine through it and projects the output of the last whole periods
+    /// onto sin and cos (a least-squares fit, exact for a sinusoid).
+    fn measured_gain(p: &LowPassParams<f64>, f_hz: f64) -> f64 {
+        let mut lp = LowPass::new(p);
+        let per_period = 1.0 / (f_hz * p.dt_s);
+        let periods = 400.0;
+        let n = (periods * per_period).round() as usize;
+        let w = 2.0 * core::f64::consts::PI * f_hz;
+        let (mut s, mut c, mut m) = (0.0, 0.0, 0usize);
+        for k in 0..n {
+            let t = k as f64 * p.dt_s;
+            let y = lp.update((w * t).sin());
+            if k >= n / 2 {
+                s += y * (w * t).sin();
+                c += y * (w * t).cos();
+                m += 1;
+            }
+        }
+        2.0 * (s * s + c * c).sqrt() / m as f64
+    }
+
+    fn params(prewarp: bool) -> LowPassParams<f64> {
+        LowPassParams {
+            cutoff_hz: 200.0,
+            dt_s: 1e-4,
+            prewarp,
+        }
+    }
+
+    #[test]
+    fn low_pass_has_unit_dc_gain() {
+        for prewarp in [false, true] {
+            let mut lp = LowPass::new(&params(prewarp));
+            let mut y = 0.0;
+            for _ in 0..10_000 {
+                y = lp.update(3.25);
+            }
+            approx::assert_relative_eq!(y, 3.25, max_relative = 1e-12);
+        }
+    }
+
+    #[test]
+    fn prewarped_low_pass_is_minus_3db_at_the_cutoff() {
+        let g = measured_gain(&params(true), 200.0);
+        assert!(
+            (g - core::f64::consts::FRAC_1_SQRT_2).abs() < GAIN_TOLERANCE,
+            "gain {g}"
+        );
+    }
+
+    #[test]
+    fn paper_low_pass_gain_at_cutoff_follows_the_bilinear_warping() {
+        // Eq. (39): the digital frequency ω appears to the analog prototype as
+        // (2/T) tan(ωT/2), so |L| = pT / sqrt(pT² + (2 tan(ωT/2))²).
+        let p = LowPassParams {
+            cutoff_hz: 200.0,
+            dt_s: 1e-3,
+            prewarp: false,
+        };
+        let pt = p.pt();
+        let w = 2.0 * core::f64::consts::PI * 200.0;
+        let tw = 2.0 * (w * p.dt_s / 2.0).tan();
+        let predicted = pt / (pt * pt + tw * tw).sqrt();
+        let g = measured_gain(&p, 200.0);
+        assert!((g - predicted).abs() < GAIN_TOLERANCE, "{g} vs {predicted}");
+        assert!(predicted < core::f64::consts::FRAC_1_SQRT_2);
+    }
+
+    #[test]
+    fn low_pass_rejects_non_finite_input_without_corrupting_state() {
+        let mut lp = LowPass::new(&params(false));
+        lp.reset(1.0);
+        assert_eq!(lp.update(f64::NAN), 1.0);
+        assert_eq!(lp.update(f64::INFINITY), 1.0);
+        approx::assert_relative_eq!(lp.update(1.0), 1.0);
+    }
+
+    #[test]
+    fn low_pass_validation_rejects_cutoff_at_or_above_nyquist() {
+        let mut p = params(false);
+        p.cutoff_hz = 5000.0;
+        assert!(p.validate().is_err());
+        p.cutoff_hz = f64::NAN;
+        assert!(p.validate().is_err());
+        p.cutoff_hz = 100.0;
+        assert!(p.validate().is_ok());
+    }
+}

@@ -1,0 +1,5 @@
+//! Neural networks, const-generic and allocation-free.
+//!
+//! - [`rbf`]: the Gaussian radial-basis-function network of paper B
+//!   (eqs. 16–21, 30–32).
+pub mod rbf;

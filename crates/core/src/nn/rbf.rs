@@ -1,0 +1,379 @@
+//! Gaussian RBF network and its online identifier — paper B eqs. (16)–(21),
+//! (30)–(32), SPEC §3.2 (corrected).
+//!
+//! ```text
+//! ψ_j   = exp(−‖X − c_j‖² / (2 η_j²))                         (18)
+//! y     = Σ_j w_j ψ_j                                         (19)
+//! ∂y/∂w_j   = ψ_j
+//! ∂y/∂c_ji  = w_j ψ_j (X_i − c_ji) / η_j²
+//! ∂y/∂η_j   = w_j ψ_j ‖X − c_j‖² / η_j³
+//! ∂y/∂X_i   = Σ_j w_j ψ_j (c_ji − X_i) / η_j²                 (32)
+//! ```
+//!
+//! Training (eq. 21 with the sign of `e_m` corrected: `e_m = target − y`)
+//! is gradient descent on ½e_m² with momentum:
+//!
+//! ```text
+//! p(k) = p(k−1) + μ e_m ∂y/∂p + ρ (p(k−1) − p(k−2)),   η_j ≥ η_min
+//! ```
+
+use crate::filter::{check_range, ParamError};
+use crate::Real;
+
+/// A Gaussian RBF network with `I` inputs, `H` hidden neurons, one output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rbf<R, const I: usize, const H: usize> {
+    /// Centres c_j (input units).
+    pub centres: [[R; I]; H],
+    /// Widths η_j (input units).
+    pub widths: [R; H],
+    /// Output weights w_j.
+    pub weights: [R; H],
+}
+
+/// Gradients of the output with respect to every parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RbfGradient<R, const I: usize, const H: usize> {
+    /// ∂y/∂c_ji.
+    pub centres: [[R; I]; H],
+    /// ∂y/∂η_j.
+    pub widths: [R; H],
+    /// ∂y/∂w_j.
+    pub weights: [R; H],
+}
+
+impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
+    /// Hidden activations ψ (eq. 18) into `psi`, and the output y (eq. 19).
+    #[inline]
+    pub fn forward(&self, x: &[R; I], psi: &mut [R; H]) -> R {
+        let mut y = R::ZERO;
+        for j in 0..H {
+            let d2 = sq_dist(x, &self.centres[j]);
+            let eta = self.widths[j];
+            psi[j] = (-d2 / (R::TWO * eta * eta)).exp();
+            y += self.weights[j] * psi[j];
+        }
+        y
+    }
+
+    /// The output y at `x`.
+    pub fn output(&self, x: &[R; I]) -> R {
+        let mut psi = [R::ZERO; H];
+        self.forward(x, &mut psi)
+    }
+
+    /// ∂y/∂X_`input` at `x`, given the activations `psi` there (eq. 32).
+    #[inline]
+    pub fn input_derivative(&self, x: &[R; I], psi: &[R; H], input: usize) -> R {
+        let mut d = R::ZERO;
+        for j in 0..H {
+            let eta = self.widths[j];
+            d += self.weights[j] * psi[j] * (self.centres[j][input] - x[input]) / (eta * eta);
+        }
+        d
+    }
+
+    /// ∂y/∂p for every parameter p at `x`, given the activations there.
+    #[inline]
+    pub fn gradient(&self, x: &[R; I], psi: &[R; H], g: &mut RbfGradient<R, I, H>) {
+        for j in 0..H {
+            let eta = self.widths[j];
+            let eta2 = eta * eta;
+            let wpsi = self.weights[j] * psi[j];
+            g.weights[j] = psi[j];
+            let mut d2 = R::ZERO;
+            for i in 0..I {
+                let dx = x[i] - self.centres[j][i];
+                g.centres[j][i] = wpsi * dx / eta2;
+                d2 += dx * dx;
+            }
+            g.widths[j] = wpsi * d2 / (eta2 * eta);
+        }
+    }
+
+    /// True when every parameter is finite.
+    pub fn is_finite(&self) -> bool {
+        self.widths
+            .iter()
+            .chain(self.weights.iter())
+            .all(|v| v.is_finite())
+            && self.centres.iter().flatten().all(|v| v.is_finite())
+    }
+}
+
+#[inline]
+fn sq_dist<R: Real, const I: usize>(a: &[R; I], b: &[R; I]) -> R {
+    let mut s = R::ZERO;
+    for (x, c) in a.iter().zip(b.iter()) {
+        s += (*x - *c).sq();
+    }
+    s
+}
+
+/// Parameters of the online identifier (paper B Table 1, SPEC §3.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RbfIdentifierParams<R, const I: usize, const H: usize> {
+    /// μ, learning rate, eq. (21). Paper Table 1: 0.8.
+    pub learning_rate: R,
+    /// ρ (the paper's ζ), momentum factor, eq. (21). Paper Table 1: 0.5.
+    pub momentum: R,
+    /// η_min, the smallest width allowed (input units) *(est.)*.
+    pub min_width: R,
+    /// The initial network.
+    pub initial: Rbf<R, I, H>,
+}
+
+impl<R: Real, const I: usize, const H: usize> RbfIdentifierParams<R, I, H> {
+    /// Checks rates in range, widths above `min_width`, everything finite.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_range(
+            "learning_rate",
+            self.learning_rate,
+            R::ZERO,
+            R::from_f64(100.0),
+        )?;
+        // Heavy-ball momentum is stable for 0 ≤ ρ < 1.
+        check_range("momentum", self.momentum, R::ZERO, R::ONE - R::EPSILON)?;
+        check_range("min_width", self.min_width, R::EPSILON, R::from_f64(1e6))?;
+        if !self.initial.is_finite() {
+            return Err(ParamError::NotFinite("initial"));
+        }
+        for w in self.initial.widths {
+            if w < self.min_width {
+                return Err(ParamError::OutOfRange("widths"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The online identifier: the network plus its momentum history.
+#[derive(Debug, Clone, Copy)]
+pub struct RbfIdentifier<R, const I: usize, const H: usize> {
+    params: RbfIdentifierParams<R, I, H>,
+    /// The current network, p(k).
+    pub net: Rbf<R, I, H>,
+    prev: Rbf<R, I, H>,
+    psi: [R; H],
+    grad: RbfGradient<R, I, H>,
+}
+
+/// What one training step did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RbfStep<R> {
+    /// The prediction y_rbf before the update.
+    pub prediction: R,
+    /// The identification error e_m = target − y_rbf.
+    pub error: R,
+    /// False when the update was rejected (non-finite), leaving the network as it was.
+    pub accepted: bool,
+}
+
+impl<R: Real, const I: usize, const H: usize> RbfIdentifier<R, I, H> {
+    /// A new identifier at its initial network.
+    pub fn new(params: RbfIdentifierParams<R, I, H>) -> Self {
+        Self {
+            params,
+            net: params.initial,
+            prev: params.initial,
+            psi: [R::ZERO; H],
+            grad: RbfGradient {
+                centres: [[R::ZERO; I]; H],
+                widths: [R::ZERO; H],
+                weights: [R::ZERO; H],
+            },
+        }
+    }
+
+    /// Back to the initial network, no momentum.
+    pub fn reset(&mut self) {
+        self.net = self.params.initial;
+        self.prev = self.params.initial;
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &RbfIdentifierParams<R, I, H> {
+        &self.params
+    }
+
+    /// One training step on the pair (x, target), eq. (21). A step that would
+    /// make any parameter non-finite is rejected whole.
+    pub fn train(&mut self, x: &[R; I], target: R) -> RbfStep<R> {
+        let y = self.net.forward(x, &mut self.psi);
+        let e = target - y;
+        if !(y.is_finite() && e.is_finite()) {
+            return RbfStep {
+                prediction: y,
+                error: e,
+                accepted: false,
+            };
+        }
+        self.net.gradient(x, &self.psi, &mut self.grad);
+        let mu_e = self.params.learning_rate * e;
+        let rho = self.params.momentum;
+        let mut next = self.net;
+        for j in 0..H {
+            next.weights[j] +=
+                mu_e * self.grad.weights[j] + rho * (self.net.weights[j] - self.prev.weights[j]);
+            for i in 0..I {
+                next.centres[j][i] += mu_e * self.grad.centres[j][i]
+                    + rho * (self.net.centres[j][i] - self.prev.centres[j][i]);
+            }
+            next.widths[j] +=
+                mu_e * self.grad.widths[j] + rho * (self.net.widths[j] - self.prev.widths[j]);
+            next.widths[j] = next.widths[j].max(self.params.min_width);
+        }
+        if !next.is_finite() {
+            return RbfStep {
+                prediction: y,
+                error: e,
+                accepted: false,
+            };
+        }
+        self.prev = self.net;
+        self.net = next;
+        RbfStep {
+            prediction: y,
+            error: e,
+            accepted: true,
+        }
+    }
+
+    /// ∂y/∂X_`input` of the current network at `x` (eq. 32).
+    pub fn jacobian(&mut self, x: &[R; I], input: usize) -> R {
+        self.net.forward(x, &mut self.psi);
+        self.net.input_derivative(x, &self.psi, input)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FD_STEP: f64 = 1e-6;
+    const FD_TOLERANCE: f64 = 1e-6;
+
+    fn net() -> Rbf<f64, 2, 3> {
+        Rbf {
+            centres: [[0.3, 1.0], [3.5, 4.2], [6.1, 7.0]],
+            widths: [2.1, 3.0, 2.6],
+            weights: [0.4, -0.7, 1.3],
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= FD_TOLERANCE * (1.0 + a.abs().max(b.abs()))
+    }
+
+    #[test]
+    fn rbf_input_jacobian_matches_finite_differences() {
+        let n = net();
+        for x in [[1.0, 2.0], [3.0, 5.5], [-1.0, 7.5]] {
+            let mut psi = [0.0; 3];
+            n.forward(&x, &mut psi);
+            for i in 0..2 {
+                let mut xp = x;
+                let mut xm = x;
+                xp[i] += FD_STEP;
+                xm[i] -= FD_STEP;
+                let fd = (n.output(&xp) - n.output(&xm)) / (2.0 * FD_STEP);
+                let an = n.input_derivative(&x, &psi, i);
+                assert!(close(an, fd), "input {i}: {an} vs {fd}");
+            }
+        }
+    }
+
+    #[test]
+    fn rbf_parameter_gradients_match_finite_differences() {
+        let n = net();
+        let x = [2.2, 3.1];
+        let mut psi = [0.0; 3];
+        n.forward(&x, &mut psi);
+        let mut g = RbfGradient {
+            centres: [[0.0; 2]; 3],
+            widths: [0.0; 3],
+            weights: [0.0; 3],
+        };
+        n.gradient(&x, &psi, &mut g);
+        let fd = |f: &dyn Fn(&mut Rbf<f64, 2, 3>, f64)| {
+            let mut p = n;
+            let mut m = n;
+            f(&mut p, FD_STEP);
+            f(&mut m, -FD_STEP);
+            (p.output(&x) - m.output(&x)) / (2.0 * FD_STEP)
+        };
+        for j in 0..3 {
+            let d = fd(&|r, h| r.weights[j] += h);
+            assert!(close(g.weights[j], d), "w{j}");
+            let d = fd(&|r, h| r.widths[j] += h);
+            assert!(close(g.widths[j], d), "eta{j}: {} vs {d}", g.widths[j]);
+            for i in 0..2 {
+                let d = fd(&|r, h| r.centres[j][i] += h);
+                assert!(close(g.centres[j][i], d), "c{j}{i}");
+            }
+        }
+    }
+
+    fn identifier(momentum: f64) -> RbfIdentifier<f64, 2, 3> {
+        RbfIdentifier::new(RbfIdentifierParams {
+            learning_rate: 0.1,
+            momentum,
+            min_width: 0.1,
+            initial: net(),
+        })
+    }
+
+    #[test]
+    fn identifier_step_without_momentum_is_plain_gradient_descent() {
+        let mut id = identifier(0.0);
+        let x = [2.0, 3.0];
+        let before = id.net;
+        let mut psi = [0.0; 3];
+        let y0 = before.forward(&x, &mut psi);
+        let mut g = RbfGradient {
+            centres: [[0.0; 2]; 3],
+            widths: [0.0; 3],
+            weights: [0.0; 3],
+        };
+        before.gradient(&x, &psi, &mut g);
+        let step = id.train(&x, 5.0);
+        assert!(step.accepted);
+        assert_eq!(step.error, 5.0 - y0);
+        for j in 0..3 {
+            approx::assert_relative_eq!(
+                id.net.weights[j],
+                before.weights[j] + 0.1 * step.error * g.weights[j]
+            );
+        }
+    }
+
+    #[test]
+    fn identifier_reduces_prediction_error_on_a_fixed_pair() {
+        let mut id = identifier(0.5);
+        let x = [2.0, 3.0];
+        let first = id.train(&x, 1.7).error.abs();
+        let mut last = first;
+        for _ in 0..200 {
+            last = id.train(&x, 1.7).error.abs();
+        }
+        assert!(last < 1e-3 * first, "{first} -> {last}");
+    }
+
+    #[test]
+    fn identifier_rejects_non_finite_targets_and_keeps_widths_above_min() {
+        let mut id = identifier(0.5);
+        let before = id.net;
+        assert!(!id.train(&[1.0, 1.0], f64::NAN).accepted);
+        assert_eq!(id.net, before);
+        assert!(!id.train(&[f64::INFINITY, 1.0], 1.0).accepted);
+        assert_eq!(id.net, before);
+        for k in 0..500 {
+            id.train(
+                &[k as f64 * 0.01, 2.0],
+                if k % 2 == 0 { 50.0 } else { -50.0 },
+            );
+            assert!(id.net.widths.iter().all(|w| *w >= 0.1));
+            assert!(id.net.is_finite());
+        }
+    }
+}

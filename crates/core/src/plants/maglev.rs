@@ -1,0 +1,510 @@
+//! Magnetic-levitation ball — paper B §2, SPEC §3.1.
+//!
+//! State `x = [Y, Ẏ, I]`: gap from the coil face to the ball (m, positive
+//! downward), its rate (m/s) and the coil current (A). Input: the current
+//! command `I_cmd` (A) of the current-mode amplifier.
+//!
+//! ```text
+//! m Ÿ = m g − F(I, Y)                       (eq. 2)
+//! F   = k I² / max(Y, Y_min)²               (inverse-square, default)
+//! F   = −½ I² dL/dY,  L(Y) = L∞ + L₀/(1 + Y/a)   (inductance option, eq. 3–4)
+//! L(Y) dI/dt = v − R I − I L′(Y) Ẏ          (coil, eq. 5; L′ = 0 for the default)
+//! v   = clamp(K_amp (I_cmd − I) + R I_cmd, ±V_rail)
+//! ```
+//!
+//! The amplifier is modelled as a proportional current loop with resistive
+//! feed-forward: zero steady-state error and a first-order current bandwidth
+//! `(K_amp + R)/L` (≈ 1 kHz with the defaults), while the ±25 V rail limits
+//! the current slew, which is what limits fast tracking (SPEC §3.1).
+//!
+//! Linearized at `(Y₀, I₀ = Y₀ sqrt(mg/k))` with the current held:
+//! `Δÿ = (2g/Y₀) ΔY − (2/Y₀) sqrt(kg/m) ΔI`; the open-loop pole
+//! `+sqrt(2g/Y₀)` is 140 rad/s at 1 mm and 70 rad/s at 4 mm.
+//!
+//! Contacts are physical, inelastic stops: the ball rests on the floor at
+//! 8 mm and sticks to the magnet at 0 mm (SPEC §1).
+//!
+//! The gap sensor (IAS-10A24-IL) is described by the paper's calibration
+//! polynomial eq. (42), volts → mm, valid for 0.668–2.415 V (0–8 mm). The
+//! forward model (mm → volts) inverts it numerically.
+
+use crate::filter::{check_range, ParamError};
+use crate::plant::Plant;
+use crate::Real;
+
+/// The force law of the electromagnet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ForceModel<R> {
+    /// `F = k I² / Y²` (paper eq. 2), the default.
+    InverseSquare,
+    /// `L(Y) = L∞ + L₀ / (1 + Y/a)`, `F = −½ I² dL/dY` (paper eqs. 3–4,
+    /// corrected). The coil inductance then varies with the gap and the
+    /// motional EMF `I L′(Y) Ẏ` appears in the coil equation.
+    Inductance {
+        /// L∞, the inductance with the ball far away (H).
+        l_inf_h: R,
+        /// L₀, the inductance increment at zero gap (H).
+        l0_h: R,
+        /// a, the characteristic length of the inductance curve (m).
+        a_m: R,
+    },
+}
+
+impl<R: Real> ForceModel<R> {
+    /// An inductance model matched to the inverse-square law at `gap_m`
+    /// (same force at the same current) with `a = gap_m` and the same coil
+    /// inductance there. Engineering estimate *(est.)*: the paper's Fig. 2
+    /// data are not given.
+    pub fn inductance_matched(k: R, coil_l_h: R, gap_m: R) -> Self {
+        // ½ L₀ a / (a + Y)² = k / Y² with a = Y  ⇒  L₀ = 8 k / Y.
+        let a = gap_m;
+        let l0 = R::from_f64(8.0) * k / gap_m;
+        ForceModel::Inductance {
+            l_inf_h: coil_l_h - l0 * R::HALF,
+            l0_h: l0,
+            a_m: a,
+        }
+    }
+}
+
+/// Parameters of the maglev plant (SPEC §3.1 table).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MaglevParams<R> {
+    /// m, ball mass (kg). Paper: 0.75 kg, a Ø57 mm steel ball.
+    pub mass_kg: R,
+    /// k, force constant of eq. (2) (N·m²/A²). From "over 7 A lifts the
+    /// ball from 8 mm": 9.0e-6 (7.23 A).
+    pub force_constant: R,
+    /// g (m/s²).
+    pub gravity_m_s2: R,
+    /// R, coil resistance (Ω) *(est.)*.
+    pub coil_resistance_ohm: R,
+    /// L, coil inductance (H) *(est.)*; with [`ForceModel::Inductance`]
+    /// the inductance comes from the model instead.
+    pub coil_inductance_h: R,
+    /// K_amp, proportional gain of the amplifier's current loop (V/A);
+    /// default `2π · 1 kHz · L − R` for ≈ 1 kHz bandwidth *(est.)*.
+    pub amp_gain_v_per_a: R,
+    /// Amplifier supply rail (V): the coil voltage is limited to ±this.
+    pub rail_v: R,
+    /// Floor position (m): the ball rests here. 8 mm.
+    pub floor_m: R,
+    /// Smallest gap used in the force law, to avoid the 1/Y² singularity
+    /// (m). SPEC §3.1: 0.2 mm.
+    pub y_min_m: R,
+    /// The force law.
+    pub force_model: ForceModel<R>,
+}
+
+impl<R: Real> Default for MaglevParams<R> {
+    fn default() -> Self {
+        let l = R::from_f64(0.030);
+        let r = R::from_f64(2.0);
+        Self {
+            mass_kg: R::from_f64(0.75),
+            force_constant: R::from_f64(9.0e-6),
+            gravity_m_s2: R::from_f64(9.81),
+            coil_resistance_ohm: r,
+            coil_inductance_h: l,
+            amp_gain_v_per_a: R::TWO * R::PI * R::from_f64(1000.0) * l - r,
+            rail_v: R::from_f64(25.0),
+            floor_m: R::from_f64(0.008),
+            y_min_m: R::from_f64(0.0002),
+            force_model: ForceModel::InverseSquare,
+        }
+    }
+}
+
+impl<R: Real> MaglevParams<R> {
+    /// Checks every parameter is finite and physically meaningful.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let big = R::from_f64(1e9);
+        let tiny = R::from_f64(1e-12);
+        check_range("mass_kg", self.mass_kg, tiny, big)?;
+        check_range("force_constant", self.force_constant, tiny, big)?;
+        check_range("gravity_m_s2", self.gravity_m_s2, tiny, big)?;
+        check_range(
+            "coil_resistance_ohm",
+            self.coil_resistance_ohm,
+            R::ZERO,
+            big,
+        )?;
+        check_range("coil_inductance_h", self.coil_inductance_h, tiny, big)?;
+        check_range("amp_gain_v_per_a", self.amp_gain_v_per_a, R::ZERO, big)?;
+        check_range("rail_v", self.rail_v, tiny, big)?;
+        check_range("floor_m", self.floor_m, tiny, R::ONE)?;
+        check_range("y_min_m", self.y_min_m, tiny, self.floor_m)?;
+        if let ForceModel::Inductance { l_inf_h, l0_h, a_m } = self.force_model {
+            check_range("inductance.l_inf_h", l_inf_h, R::ZERO, big)?;
+            check_range("inductance.l0_h", l0_h, tiny, big)?;
+            check_range("inductance.a_m", a_m, tiny, big)?;
+            if l_inf_h + l0_h <= R::ZERO {
+                return Err(ParamError::OutOfRange("inductance.l_inf_h"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The maglev plant: ball, coil and current amplifier.
+#[derive(Debug, Clone, Copy)]
+pub struct Maglev<R> {
+    /// Its parameters.
+    pub params: MaglevParams<R>,
+}
+
+/// Index of the gap Y (m) in the state.
+pub const GAP: usize = 0;
+/// Index of the gap rate Ẏ (m/s) in the state.
+pub const VELOCITY: usize = 1;
+/// Index of the coil current I (A) in the state.
+pub const CURRENT: usize = 2;
+
+impl<R: Real> Maglev<R> {
+    /// A plant with the given parameters (validate them first).
+    pub fn new(params: MaglevParams<R>) -> Self {
+        Self { params }
+    }
+
+    /// Magnetic force (N, upward) at gap `y_m` and current `i_a`.
+    #[inline]
+    pub fn force(&self, y_m: R, i_a: R) -> R {
+        let p = &self.params;
+        let y = y_m.max(p.y_min_m);
+        match p.force_model {
+            ForceModel::InverseSquare => p.force_constant * i_a * i_a / (y * y),
+            ForceModel::Inductance { l0_h, a_m, .. } => {
+                let q = R::ONE + y / a_m;
+                R::HALF * i_a * i_a * l0_h / (a_m * q * q)
+            }
+        }
+    }
+
+    /// Coil inductance L(Y) (H) and its gap derivative L′(Y) (H/m).
+    #[inline]
+    pub fn inductance(&self, y_m: R) -> (R, R) {
+        let p = &self.params;
+        match p.force_model {
+            ForceModel::InverseSquare => (p.coil_inductance_h, R::ZERO),
+            ForceModel::Inductance { l_inf_h, l0_h, a_m } => {
+                let y = y_m.max(R::ZERO);
+                let q = R::ONE + y / a_m;
+                (l_inf_h + l0_h / q, -l0_h / (a_m * q * q))
+            }
+        }
+    }
+
+    /// The current that holds the ball still at `y_m`: F(I₀, Y₀) = m g.
+    /// For the inverse-square law, `I₀ = Y₀ sqrt(m g / k)` (eq. 11).
+    pub fn equilibrium_current(&self, y_m: R) -> R {
+        let p = &self.params;
+        // F is ∝ I² for both models: I₀ = sqrt(m g / F(Y, 1 A)).
+        (p.mass_kg * p.gravity_m_s2 / self.force(y_m, R::ONE)).sqrt()
+    }
+
+    /// The coil voltage the amplifier applies for command `i_cmd` at current
+    /// `i` (V), rail-limited.
+    #[inline]
+    pub fn amplifier_voltage(&self, i_cmd: R, i: R) -> R {
+        let p = &self.params;
+        (p.amp_gain_v_per_a * (i_cmd - i) + p.coil_resistance_ohm * i_cmd)
+            .clamp(-p.rail_v, p.rail_v)
+    }
+}
+
+impl<R: Real> Plant<R, 3> for Maglev<R> {
+    /// The current command I_cmd (A).
+    type Input = R;
+
+    #[inline]
+    fn derivative(&self, _t: R, x: &[R; 3], i_cmd: &R, dx: &mut [R; 3]) {
+        let p = &self.params;
+        let (y, v, i) = (x[GAP], x[VELOCITY], x[CURRENT]);
+        let mut acc = p.gravity_m_s2 - self.force(y, i) / p.mass_kg;
+        // Normal forces: the floor pushes up, the magnet face pushes down.
+        let mut vel = v;
+        if (y >= p.floor_m && acc > R::ZERO) || (y <= R::ZERO && acc < R::ZERO) {
+            acc = R::ZERO;
+            vel = R::ZERO;
+        }
+        let (l, dl) = self.inductance(y);
+        let volts = self.amplifier_voltage(*i_cmd, i);
+        dx[GAP] = vel;
+        dx[VELOCITY] = acc;
+        dx[CURRENT] = (volts - p.coil_resistance_ohm * i - i * dl * vel) / l;
+    }
+
+    #[inline]
+    fn constrain(&self, x: &mut [R; 3]) {
+        let floor = self.params.floor_m;
+        if x[GAP] >= floor {
+            x[GAP] = floor;
+            x[VELOCITY] = x[VELOCITY].min(R::ZERO);
+        } else if x[GAP] <= R::ZERO {
+            x[GAP] = R::ZERO;
+            x[VELOCITY] = x[VELOCITY].max(R::ZERO);
+        }
+    }
+}
+
+/// Coefficients of eq. (42), highest power first: gap (mm) from volts.
+pub const SENSOR_POLY: [f64; 6] = [0.4143, -4.4124, 18.395, -38.1364, 42.944, -16.327];
+/// The sensor voltage at 0 mm (a root of eq. 42).
+pub const SENSOR_V_AT_0MM: f64 = 0.667_840_29;
+/// The sensor voltage at 8 mm (eq. 42 = 8).
+pub const SENSOR_V_AT_8MM: f64 = 2.415_432_79;
+
+/// Gap (mm) from the sensor voltage, eq. (42). Outside its valid span the
+/// polynomial is used as it is (the controller sees what the hardware would).
+#[inline]
+pub fn gap_mm_from_volts<R: Real>(v: R) -> R {
+    let mut acc = R::ZERO;
+    for c in SENSOR_POLY {
+        acc = acc * v + R::from_f64(c);
+    }
+    acc
+}
+
+/// d(gap)/dV of eq. (42) (mm/V).
+#[inline]
+pub fn gap_slope_mm_per_volt<R: Real>(v: R) -> R {
+    let n = SENSOR_POLY.len() - 1;
+    let mut acc = R::ZERO;
+    for (j, c) in SENSOR_POLY.iter().take(n).enumerate() {
+        acc = acc * v + R::from_f64(*c * (n - j) as f64);
+    }
+    acc
+}
+
+/// Sensor voltage (V) for a gap (mm), by inverting eq. (42): Newton's method
+/// safeguarded by bisection on the monotone span 0–8 mm. Gaps outside 0–8 mm
+/// are clamped (the ball cannot be there).
+pub fn volts_from_gap_mm<R: Real>(gap_mm: R) -> R {
+    let target = gap_mm.clamp(R::ZERO, R::from_f64(8.0));
+    let mut lo = R::from_f64(SENSOR_V_AT_0MM - 1e-6);
+    let mut hi = R::from_f64(SENSOR_V_AT_8MM + 1e-6);
+    // Linear first guess between the ends.
+    let mut v = lo + (hi - lo) * target / R::from_f64(8.0);
+    for _ in 0..40 {
+        let f = gap_mm_from_volts(v) - target;
+        if f > R::ZERO {
+            hi = v;
+        } else {
+            lo = v;
+        }
+        let step = f / gap_slope_mm_per_volt(v);
+        let mut next = v - step;
+        if !(next > lo && next < hi) {
+            next = (lo + hi) * R::HALF;
+        }
+        if (next - v).abs() <= R::EPSILON * R::from_f64(4.0) * v.abs() {
+            return next;
+        }
+        v = next;
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rk4::Rk4;
+
+    const FORCE_TOLERANCE: f64 = 1e-12;
+    const RATE_TOLERANCE: f64 = 1e-3;
+    const SENSOR_TOLERANCE_MM: f64 = 1e-9;
+
+    fn plant() -> Maglev<f64> {
+        Maglev::new(MaglevParams::default())
+    }
+
+    #[test]
+    fn equilibrium_current_balances_gravity_from_1_to_7_mm() {
+        let p = plant();
+        let mg = p.params.mass_kg * p.params.gravity_m_s2;
+        for mm in 1..=7 {
+            let y = mm as f64 * 1e-3;
+            let i0 = p.equilibrium_current(y);
+            // Eq. (11): I₀ = Y₀ sqrt(m g / k).
+            let analytic = y * (mg / p.params.force_constant).sqrt();
+            approx::assert_relative_eq!(i0, analytic, max_relative = FORCE_TOLERANCE);
+            let mut dx = [0.0; 3];
+            p.derivative(0.0, &[y, 0.0, i0], &i0, &mut dx);
+            assert!(
+                dx[VELOCITY].abs() < FORCE_TOLERANCE,
+                "accel {}",
+                dx[VELOCITY]
+            );
+            assert!(dx[CURRENT].abs() < 1e-9, "dI/dt {}", dx[CURRENT]);
+        }
+    }
+
+    #[test]
+    fn inductance_model_is_matched_and_in_balance_too() {
+        let base = MaglevParams::<f64>::default();
+        let mut params = base;
+        params.force_model =
+            ForceModel::inductance_matched(base.force_constant, base.coil_inductance_h, 0.004);
+        params.validate().unwrap();
+        let p = Maglev::new(params);
+        let q = plant();
+        approx::assert_relative_eq!(
+            p.force(0.004, 3.0),
+            q.force(0.004, 3.0),
+            max_relative = 1e-12
+        );
+        approx::assert_relative_eq!(
+            p.inductance(0.004).0,
+            base.coil_inductance_h,
+            max_relative = 1e-12
+        );
+        // dL/dY by finite differences, and F = −½ I² dL/dY.
+        let h = 1e-7;
+        let fd = (p.inductance(0.003 + h).0 - p.inductance(0.003 - h).0) / (2.0 * h);
+        approx::assert_relative_eq!(fd, p.inductance(0.003).1, max_relative = 1e-6);
+        approx::assert_relative_eq!(p.force(0.003, 2.0), -0.5 * 4.0 * fd, max_relative = 1e-6);
+        for mm in 1..=7 {
+            let y = mm as f64 * 1e-3;
+            let i0 = p.equilibrium_current(y);
+            let mut dx = [0.0; 3];
+            p.derivative(0.0, &[y, 0.0, i0], &i0, &mut dx);
+            assert!(dx[VELOCITY].abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn open_loop_divergence_rate_matches_sqrt_2g_over_y0() {
+        // Hold the current at I₀ (no amplifier dynamics: the current state is
+        // fixed) and measure the growth rate of a small gap perturbation.
+        let p = plant();
+        let g = p.params.gravity_m_s2;
+        for mm in [1.0, 4.0, 7.0] {
+            let y0 = mm * 1e-3;
+            let i0 = p.equilibrium_current(y0);
+            // Numerical ∂ÿ/∂Y at the equilibrium, current held.
+            let h = 1e-9;
+            let mut a = [0.0; 3];
+            let mut b = [0.0; 3];
+            p.derivative(0.0, &[y0 + h, 0.0, i0], &i0, &mut a);
+            p.derivative(0.0, &[y0 - h, 0.0, i0], &i0, &mut b);
+            let a2 = (a[VELOCITY] - b[VELOCITY]) / (2.0 * h);
+            let rate = a2.sqrt();
+            let predicted = (2.0 * g / y0).sqrt();
+            approx::assert_relative_eq!(rate, predicted, max_relative = RATE_TOLERANCE);
+
+            // And by simulation: a 10 nm perturbation grows as cosh(λt).
+            struct Held(Maglev<f64>, f64);
+            impl Plant<f64, 3> for Held {
+                type Input = f64;
+                fn derivative(&self, t: f64, x: &[f64; 3], u: &f64, dx: &mut [f64; 3]) {
+                    self.0.derivative(t, x, u, dx);
+                    dx[CURRENT] = 0.0;
+                    let _ = self.1;
+                }
+            }
+            let held = Held(p, i0);
+            let mut x = [y0 + 1e-8, 0.0, i0];
+            let mut rk = Rk4::<f64, 3>::new();
+            let t_end = 3.0 / predicted;
+            rk.advance(&held, 0.0, &mut x, &i0, t_end, 3000);
+            let grown = (x[GAP] - y0) / 1e-8;
+            let expected = (predicted * t_end).cosh();
+            approx::assert_relative_eq!(grown, expected, max_relative = 5e-3);
+        }
+    }
+
+    #[test]
+    fn current_loop_has_zero_steady_state_error_and_about_1khz_bandwidth() {
+        let p = plant();
+        let mut rk = Rk4::<f64, 3>::new();
+        let mut x = [0.008, 0.0, 0.0];
+        let tau =
+            p.params.coil_inductance_h / (p.params.amp_gain_v_per_a + p.params.coil_resistance_ohm);
+        // A small step stays off the rail: first-order response.
+        let step = 0.1;
+        assert!(
+            (p.params.amp_gain_v_per_a + p.params.coil_resistance_ohm) * step < p.params.rail_v
+        );
+        rk.advance(&p, 0.0, &mut x, &step, tau, 200);
+        approx::assert_relative_eq!(
+            x[CURRENT],
+            step * (1.0 - (-1.0f64).exp()),
+            max_relative = 1e-6
+        );
+        rk.advance(&p, tau, &mut x, &step, 40.0 * tau, 4000);
+        approx::assert_relative_eq!(x[CURRENT], step, max_relative = 1e-9);
+        approx::assert_relative_eq!(
+            1.0 / (2.0 * core::f64::consts::PI * tau),
+            1000.0,
+            max_relative = 1e-9
+        );
+    }
+
+    #[test]
+    fn rail_limits_the_current_slew() {
+        let p = plant();
+        let mut rk = Rk4::<f64, 3>::new();
+        let mut x = [0.008, 0.0, 0.0];
+        // 10 A step: the amplifier saturates at +25 V, dI/dt ≤ 25 V / 30 mH.
+        let dt = 1e-4;
+        rk.advance(&p, 0.0, &mut x, &10.0, dt, 20);
+        let max_slew = p.params.rail_v / p.params.coil_inductance_h;
+        assert!(x[CURRENT] <= max_slew * dt * (1.0 + 1e-9));
+        assert!(x[CURRENT] > 0.9 * max_slew * dt * (1.0 - dt * 2.0 / 0.03));
+    }
+
+    #[test]
+    fn ball_rests_on_the_floor_below_lift_off_current_and_rises_above_it() {
+        let p = plant();
+        let lift = p.equilibrium_current(0.008);
+        let mut rk = Rk4::<f64, 3>::new();
+        let mut x = [0.008, 0.0, 0.95 * lift];
+        rk.advance(&p, 0.0, &mut x, &(0.95 * lift), 0.2, 2000);
+        assert_eq!(x[GAP], 0.008);
+        assert_eq!(x[VELOCITY], 0.0);
+        let mut x = [0.008, 0.0, 1.05 * lift];
+        rk.advance(&p, 0.0, &mut x, &(1.05 * lift), 0.2, 2000);
+        assert!(x[GAP] < 0.008);
+        // And it ends stuck on the magnet, not beyond it.
+        rk.advance(&p, 0.2, &mut x, &(1.05 * lift), 1.0, 10000);
+        assert_eq!(x[GAP], 0.0);
+        assert!(x[VELOCITY] >= 0.0);
+    }
+
+    #[test]
+    fn sensor_forward_model_and_polynomial_are_inverses_over_0_to_8_mm() {
+        for k in 0..=800 {
+            let mm = k as f64 * 0.01;
+            let v = volts_from_gap_mm(mm);
+            assert!((SENSOR_V_AT_0MM - 1e-5..=SENSOR_V_AT_8MM + 1e-5).contains(&v));
+            let back = gap_mm_from_volts(v);
+            assert!(
+                (back - mm).abs() < SENSOR_TOLERANCE_MM,
+                "{mm} mm -> {v} V -> {back} mm"
+            );
+        }
+        // Ends of the calibration match the paper's 0–8 mm span.
+        assert!(gap_mm_from_volts(SENSOR_V_AT_0MM).abs() < 1e-6);
+        assert!((gap_mm_from_volts(SENSOR_V_AT_8MM) - 8.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sensor_polynomial_slope_matches_finite_differences() {
+        let h = 1e-6;
+        for k in 0..20 {
+            let v = 0.7 + k as f64 * 0.085;
+            let fd = (gap_mm_from_volts(v + h) - gap_mm_from_volts(v - h)) / (2.0 * h);
+            approx::assert_relative_eq!(gap_slope_mm_per_volt(v), fd, max_relative = 1e-7);
+            assert!(fd > 0.0, "eq. 42 must be increasing on the valid span");
+        }
+    }
+
+    #[test]
+    fn maglev_plant_works_in_f32() {
+        let p = Maglev::<f32>::new(MaglevParams::default());
+        let i0 = p.equilibrium_current(0.004);
+        assert!((i0 - 3.6166).abs() < 1e-3);
+        let v = volts_from_gap_mm(4.0f32);
+        assert!((gap_mm_from_volts(v) - 4.0).abs() < 1e-3);
+    }
+}
