@@ -1,1 +1,224 @@
-fn main() {}
+//! `neuroctl`: run the papers' experiments from a terminal.
+//!
+//! Exit codes: 0 success; 2 bad input (unknown scenario or controller, bad
+//! `--set`, invalid file); 1 internal error (e.g. an output file could not be
+//! written); 3 a run ended in a fault and `--fail-on-fault` was given.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use neuroctl_sim::builtin::BUILTIN;
+use neuroctl_sim::io::write_atomic;
+use neuroctl_sim::scenario::{controllers, System};
+use neuroctl_sim::{load, overrides, RunResult};
+
+#[derive(Parser)]
+#[command(
+    name = "neuroctl",
+    version,
+    about = "Neural-network adaptive motion control: the papers' plants, controllers and experiments"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the built-in scenarios and the controllers.
+    List,
+    /// Print a scenario fully resolved (every default explicit) as TOML.
+    Show {
+        /// A built-in scenario name or a TOML file.
+        scenario: String,
+        /// Override a key, e.g. `--set plant.mass_kg=0.8` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Run one experiment; write DIR/result.json and DIR/trace.csv.
+    Run {
+        /// A built-in scenario name or a TOML file.
+        scenario: String,
+        /// The controller (default: the scenario's `meta.controller`).
+        #[arg(long)]
+        controller: Option<String>,
+        /// Override a key, e.g. `--set plant.mass_kg=0.8` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Seed of the run's noise (default: the scenario's `sim.seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output directory.
+        #[arg(long, default_value = "neuroctl-out/run")]
+        out: PathBuf,
+        /// Exit with code 3 when the run ends in a fault.
+        #[arg(long)]
+        fail_on_fault: bool,
+    },
+}
+
+/// An error with its exit code.
+struct Failure {
+    code: u8,
+    error: anyhow::Error,
+}
+
+fn bad_input(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        code: 2,
+        error: e.into(),
+    }
+}
+
+fn internal(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        code: 1,
+        error: e.into(),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match dispatch(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(f) => {
+            eprintln!("error: {:#}", f.error);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<u8, Failure> {
+    match cli.command {
+        Command::List => {
+            list();
+            Ok(0)
+        }
+        Command::Show { scenario, set } => {
+            let ov = parse_overrides(&set)?;
+            let s = load(&scenario, &ov).map_err(bad_input)?;
+            print!("{}", s.to_toml());
+            Ok(0)
+        }
+        Command::Run {
+            scenario,
+            controller,
+            set,
+            seed,
+            out,
+            fail_on_fault,
+        } => {
+            let ov = parse_overrides(&set)?;
+            let mut s = load(&scenario, &ov).map_err(bad_input)?;
+            if let Some(seed) = seed {
+                s.sim_mut().seed = seed;
+            }
+            let started = std::time::Instant::now();
+            let (result, trace) =
+                neuroctl_sim::run(&s, controller.as_deref()).map_err(bad_input)?;
+            let wall = started.elapsed().as_secs_f64();
+            write_outputs(&out, &result, &trace).map_err(internal)?;
+            print_summary(&result, wall, s.sim().duration_s, &out);
+            Ok(if fail_on_fault && result.status == "fault" {
+                3
+            } else {
+                0
+            })
+        }
+    }
+}
+
+fn parse_overrides(set: &[String]) -> Result<Vec<(String, String)>, Failure> {
+    set.iter()
+        .map(|a| overrides::split(a).map_err(bad_input))
+        .collect()
+}
+
+fn list() {
+    println!("Scenarios (built in; `neuroctl show NAME` prints one):");
+    for (name, text) in BUILTIN {
+        let title = neuroctl_sim::Scenario::parse(name, text, &[])
+            .map(|s| s.meta().title.clone())
+            .unwrap_or_else(|e| format!("(invalid: {e})"));
+        println!("  {name:<22} {title}");
+    }
+    println!();
+    println!("Controllers:");
+    for (sys, label) in [(System::Maglev, "maglev")] {
+        for (name, what) in controllers(sys) {
+            println!("  {name:<22} [{label}] {what}");
+        }
+    }
+}
+
+fn write_outputs(
+    dir: &Path,
+    result: &RunResult,
+    trace: &neuroctl_sim::Trace,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let json = serde_json::to_string_pretty(result).context("serializing result.json")?;
+    let trace_path = dir.join("trace.csv");
+    write_atomic(&trace_path, |w| {
+        trace.write_csv(w).map_err(std::io::Error::other)
+    })
+    .with_context(|| format!("cannot write {}", trace_path.display()))?;
+    let result_path = dir.join("result.json");
+    write_atomic(&result_path, |w| {
+        w.write_all(json.as_bytes())?;
+        w.write_all(b"\n")
+    })
+    .with_context(|| format!("cannot write {}", result_path.display()))?;
+    Ok(())
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.5}")).unwrap_or_else(|| "N/A".into())
+}
+
+fn print_summary(r: &RunResult, wall_s: f64, sim_s: f64, out: &Path) {
+    println!(
+        "{} with {} (seed {}): {}",
+        r.scenario, r.controller, r.seed, r.status
+    );
+    if let Some(f) = &r.fault {
+        println!("  fault: {f}");
+    }
+    let m = &r.metrics;
+    if let Some(levels) = m.get("levels").and_then(|l| l.as_array()) {
+        println!("  {:>8}  {:>22}  status", "gap (mm)", "ss max sq err (mm²)");
+        for l in levels {
+            let reason = l.get("reason").and_then(|v| v.as_str()).unwrap_or("");
+            println!(
+                "  {:>8}  {:>22}  {} {}",
+                l["gap_mm"],
+                fmt_opt(l["ss_max_sq_err_mm2"].as_f64()),
+                l["status"].as_str().unwrap_or(""),
+                reason
+            );
+        }
+    } else if let Some(f) = m.get("freq_hz") {
+        println!(
+            "  sine {} Hz: ss max sq err = {} mm² over {} periods ({})",
+            f,
+            fmt_opt(m["ss_max_sq_err_mm2"].as_f64()),
+            m["periods"],
+            m["reason"]
+                .as_str()
+                .unwrap_or(m["status"].as_str().unwrap_or(""))
+        );
+    }
+    println!(
+        "  {sim_s:.1} s simulated in {wall_s:.3} s; wrote {}/result.json and trace.csv",
+        out.display()
+    );
+}

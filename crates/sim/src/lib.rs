@@ -1,1 +1,54 @@
-//! sim
+//! # neuroctl-sim
+//!
+//! The simulation layer (std): scenario files, the sampled-data loop of
+//! SPEC §1 with explicit sensor and actuator chains, seeded noise, the
+//! [`trace::Trace`] every run returns, the papers' metrics, and atomic
+//! output.
+//!
+//! - [`scenario`]: the TOML schema, strict parsing, validation, `show`.
+//! - [`maglev`]: paper B's loop. [`metrics`]: SPEC §3.4.
+//! - [`design`]: the documented design of the PID baseline (SPEC §3.3).
+//! - [`run`]: scenario + controller → `result.json` + trace.
+#![deny(missing_docs)]
+
+pub mod builtin;
+pub mod design;
+pub mod error;
+pub mod io;
+pub mod maglev;
+pub mod metrics;
+pub mod overrides;
+pub mod quantize;
+pub mod reference;
+pub mod rng;
+pub mod run;
+pub mod scenario;
+pub mod trace;
+
+pub use error::ScenarioError;
+pub use run::{run, RunResult};
+pub use scenario::Scenario;
+pub use trace::{Status, Trace};
+
+/// Loads a scenario by built-in name or file path, with `--set` overrides.
+pub fn load(spec: &str, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+    if let Some(text) = builtin::get(spec) {
+        return Scenario::parse(&format!("built-in scenario `{spec}`"), text, overrides);
+    }
+    let path = std::path::Path::new(spec);
+    if !path.exists() {
+        return Err(ScenarioError::Unknown(spec.into()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| ScenarioError::Io {
+        origin: spec.into(),
+        message: e.to_string(),
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| ScenarioError::Toml {
+        origin: spec.into(),
+        message: format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })?;
+    Scenario::parse(spec, &text, overrides)
+}

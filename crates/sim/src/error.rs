@@ -1,0 +1,145 @@
+//! Errors of scenario loading, with the file, the key, the value and the rule.
+
+use thiserror::Error;
+
+/// One value that broke a rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Invalid {
+    /// The dotted key, e.g. `sim.dt_s`.
+    pub key: String,
+    /// The offending value, as text.
+    pub value: String,
+    /// The rule it broke.
+    pub rule: String,
+}
+
+impl Invalid {
+    /// A numeric value that broke `rule`.
+    pub fn new(key: &str, value: f64, rule: &str) -> Self {
+        Self {
+            key: key.into(),
+            value: format!("{value}"),
+            rule: rule.into(),
+        }
+    }
+
+    /// A value given as text that broke `rule`.
+    pub fn text(key: &str, value: &str, rule: &str) -> Self {
+        Self {
+            key: key.into(),
+            value: value.into(),
+            rule: rule.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.value.is_empty() {
+            write!(f, "`{}` {}", self.key, self.rule)
+        } else {
+            write!(f, "`{}` = {} {}", self.key, self.value, self.rule)
+        }
+    }
+}
+
+/// Why a scenario could not be loaded.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// Not valid TOML, an unknown key, or a value of the wrong type.
+    #[error("{origin}: {message}")]
+    Toml {
+        /// The file or built-in name.
+        origin: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A value outside its range or inconsistent with another.
+    #[error("{origin}: {invalid}")]
+    Invalid {
+        /// The file or built-in name.
+        origin: String,
+        /// What was wrong.
+        invalid: Invalid,
+    },
+    /// A bad `--set KEY=VALUE`.
+    #[error("--set {key}: {reason}")]
+    Override {
+        /// The key given.
+        key: String,
+        /// Why it was rejected.
+        reason: String,
+    },
+    /// An unknown built-in scenario and no such file.
+    #[error("unknown scenario `{0}` (not a built-in name and no such file); `neuroctl list` shows the built-ins")]
+    Unknown(String),
+    /// The file could not be read.
+    #[error("{origin}: cannot read: {message}")]
+    Io {
+        /// The path.
+        origin: String,
+        /// The OS error.
+        message: String,
+    },
+}
+
+/// Range checks returning [`Invalid`].
+pub mod check {
+    use super::Invalid;
+
+    /// Finite.
+    pub fn finite(key: &str, v: f64) -> Result<(), Invalid> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(Invalid::new(key, v, "must be finite"))
+        }
+    }
+
+    /// Finite and > 0.
+    pub fn positive(key: &str, v: f64) -> Result<(), Invalid> {
+        finite(key, v)?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(Invalid::new(key, v, "must be > 0"))
+        }
+    }
+
+    /// Finite and in [lo, hi].
+    pub fn range(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), Invalid> {
+        finite(key, v)?;
+        if (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(Invalid::new(key, v, &format!("must be in [{lo}, {hi}]")))
+        }
+    }
+
+    /// An integer in [lo, hi].
+    pub fn int_range(key: &str, v: i64, lo: i64, hi: i64) -> Result<(), Invalid> {
+        if (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(Invalid::text(
+                key,
+                &v.to_string(),
+                &format!("must be in [{lo}, {hi}]"),
+            ))
+        }
+    }
+
+    /// Finite and > another key's value.
+    pub fn greater(key: &str, v: f64, other_key: &str, other: f64) -> Result<(), Invalid> {
+        finite(key, v)?;
+        if v > other {
+            Ok(())
+        } else {
+            Err(Invalid::new(
+                key,
+                v,
+                &format!("must be > `{other_key}` ({other})"),
+            ))
+        }
+    }
+}

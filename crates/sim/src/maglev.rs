@@ -1,0 +1,236 @@
+//! The sampled loop for paper B (SPEC §1, §3): every T the controller reads
+//! the sensor chain and writes the actuator chain; between samples the plant
+//! is integrated by RK4 with `n_sub` sub-steps under zero-order hold.
+//!
+//! ```text
+//! sensor:   Y → V = poly⁻¹(Y) → + noise N(0, σ_v²) → ADC (16 bit, 0–5 V)
+//! control:  (r(t_k), V_adc) → U                         (rbf-pid | pid | constant)
+//! actuator: U → clamp(0–10 V) → DAC (14 bit) → I_cmd = clamp(σ U, 0, I_max)
+//! plant:    ball + coil + current loop, integrated over [t_k, t_k + T]
+//! ```
+//!
+//! Row k of the trace is taken at t_k: the reference, the true gap, the
+//! filtered measured gap, the coil current, the DAC voltage written at t_k,
+//! the gains used and the identified Jacobian. A non-finite state, command or
+//! measurement ends the run with a `fault` status, keeping the trace so far.
+
+use neuroctl_core::control::maglev::{Constant, ConstantParams, MaglevDiagnostics, MaglevPid};
+use neuroctl_core::control::Controller;
+use neuroctl_core::plants::maglev::{volts_from_gap_mm, Maglev, CURRENT, GAP};
+use neuroctl_core::real::all_finite;
+use neuroctl_core::rk4::Rk4;
+
+use crate::quantize::quantize;
+use crate::reference::{positioning, sine, PiecewiseLinear};
+use crate::rng::Rng;
+use crate::scenario::{MaglevReference, MaglevScenario};
+use crate::trace::{Status, Trace};
+
+/// The trace columns after `t_s`, as `(name, unit)`.
+pub const COLUMNS: [(&str, &str); 9] = [
+    ("ref_gap", "mm"),
+    ("gap", "mm"),
+    ("gap_filtered", "mm"),
+    ("current", "a"),
+    ("dac", "v"),
+    ("kp", ""),
+    ("ki", ""),
+    ("kd", ""),
+    ("jacobian", ""),
+];
+
+/// A maglev controller chosen by name.
+#[derive(Debug, Clone)]
+pub enum MaglevController {
+    /// `rbf-pid` or `pid`.
+    Pid(Box<MaglevPid<f64>>),
+    /// `constant`.
+    Constant(Constant<f64>),
+}
+
+impl MaglevController {
+    /// The controller named `name` with the scenario's parameters, or `None`
+    /// for an unknown name.
+    pub fn by_name(s: &MaglevScenario, name: &str) -> Option<Self> {
+        match name {
+            "rbf-pid" => Some(Self::Pid(Box::new(MaglevPid::new(s.pid_params(true))))),
+            "pid" => Some(Self::Pid(Box::new(MaglevPid::new(s.pid_params(false))))),
+            "constant" => Some(Self::Constant(Constant::new(ConstantParams {
+                dac_v: s.controller.constant.dac_v,
+            }))),
+            _ => None,
+        }
+    }
+
+    fn update(&mut self, r_mm: f64, volts: f64) -> (f64, MaglevDiagnostics<f64>) {
+        match self {
+            Self::Pid(c) => c.update(&r_mm, &volts),
+            Self::Constant(c) => c.update(&r_mm, &volts),
+        }
+    }
+}
+
+enum Reference {
+    Staircase(PiecewiseLinear),
+    Sine(crate::scenario::SineConfig),
+}
+
+impl Reference {
+    fn at(&self, t: f64) -> f64 {
+        match self {
+            Reference::Staircase(p) => p.at(t),
+            Reference::Sine(c) => sine(c, t),
+        }
+    }
+}
+
+/// Number of samples of a run.
+pub fn samples(s: &MaglevScenario) -> usize {
+    (s.sim.duration_s / s.sim.dt_s).round() as usize
+}
+
+/// Runs the scenario with `controller` and returns its trace.
+pub fn simulate(s: &MaglevScenario, mut controller: MaglevController) -> Trace {
+    let plant = Maglev::new(s.plant.params());
+    let reference = match &s.reference {
+        MaglevReference::Positioning(p) => Reference::Staircase(positioning(p).0),
+        MaglevReference::Sine(c) => Reference::Sine(c.clone()),
+    };
+    let dt = s.sim.dt_s;
+    let n = samples(s);
+    let mut x = [
+        s.plant.initial_gap_mm * 1e-3,
+        0.0,
+        s.plant.initial_current_a.unwrap_or(0.0),
+    ];
+    let mut rk = Rk4::<f64, 3>::new();
+    let mut rng = Rng::new(s.sim.seed);
+    let (se, act) = (&s.sensor, &s.actuator);
+    let mut trace = Trace::new(&COLUMNS);
+    trace.reserve(n);
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let gap_mm = x[GAP] * 1e3;
+        let noise = if se.noise_v_rms > 0.0 {
+            se.noise_v_rms * rng.normal()
+        } else {
+            0.0
+        };
+        let v_adc = quantize(
+            volts_from_gap_mm(gap_mm) + noise,
+            se.adc_min_v,
+            se.adc_max_v,
+            se.adc_bits,
+        );
+        let r = reference.at(t);
+        let (u, d) = controller.update(r, v_adc);
+        if !u.is_finite() {
+            trace.status = Status::Fault {
+                reason: "non-finite controller output".into(),
+                t_s: t,
+                sample: k,
+            };
+            break;
+        }
+        let dac = quantize(
+            u.clamp(act.dac_min_v, act.dac_max_v),
+            act.dac_min_v,
+            act.dac_max_v,
+            act.dac_bits,
+        );
+        let i_cmd = (act.amp_gain_a_per_v * dac).clamp(0.0, act.current_max_a);
+        trace.push(
+            t,
+            &[
+                r,
+                gap_mm,
+                d.gap_filtered_mm,
+                x[CURRENT],
+                dac,
+                d.gains.kp,
+                d.gains.ki,
+                d.gains.kd,
+                d.jacobian,
+            ],
+        );
+        rk.advance(&plant, t, &mut x, &i_cmd, dt, s.sim.n_sub);
+        if !all_finite(&x) {
+            trace.status = Status::Fault {
+                reason: "non-finite plant state".into(),
+                t_s: t + dt,
+                sample: k + 1,
+            };
+            break;
+        }
+    }
+    trace
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{Scenario, SineConfig};
+
+    fn sine_scenario(extra: &str) -> MaglevScenario {
+        let text = format!(
+            "[meta]\nname = \"t\"\nsystem = \"maglev\"\ncontroller = \"pid\"\n[sim]\nduration_s = 2.0\n\
+             [plant]\ninitial_gap_mm = 4.0\n[reference.sine]\nfreq_hz = 1.0\nlead_s = 0.5\n[metrics]\nsettle_s = 0.5\n{extra}"
+        );
+        match Scenario::parse("test", &text, &[]).unwrap() {
+            Scenario::Maglev(s) => s,
+        }
+    }
+
+    #[test]
+    fn constant_at_equilibrium_voltage_holds_the_ball_briefly_then_it_diverges() {
+        // Open loop at the equilibrium current is an unstable equilibrium:
+        // noise-free, it stays; with sensor noise irrelevant (open loop) but a
+        // 1 µm offset it leaves exponentially.
+        let mut s = sine_scenario("");
+        s.sensor.noise_v_rms = 0.0;
+        s.reference = MaglevReference::Sine(SineConfig {
+            amplitude_mm: 0.0,
+            ..Default::default()
+        });
+        s.plant.initial_gap_mm = 4.001;
+        let i0 = Maglev::new(s.plant.params()).equilibrium_current(4e-3);
+        s.plant.initial_current_a = Some(i0);
+        s.controller.constant.dac_v = i0 / s.actuator.amp_gain_a_per_v;
+        let c = MaglevController::by_name(&s, "constant").unwrap();
+        let tr = simulate(&s, c);
+        let gap = tr.get("gap").unwrap();
+        // It falls to the floor (more gap than equilibrium: less force).
+        assert_eq!(*gap.last().unwrap(), 8.0);
+        assert_eq!(tr.status, Status::Ok);
+    }
+
+    #[test]
+    fn pid_holds_4mm_and_the_trace_has_every_column() {
+        let s = sine_scenario("");
+        let tr = simulate(&s, MaglevController::by_name(&s, "pid").unwrap());
+        assert_eq!(tr.status, Status::Ok);
+        assert_eq!(tr.len(), samples(&s));
+        assert_eq!(tr.signals.len(), COLUMNS.len() + 1);
+        let gap = tr.get("gap").unwrap();
+        let r = tr.get("ref_gap").unwrap();
+        let worst = gap
+            .iter()
+            .zip(r)
+            .skip(1000)
+            .map(|(g, r)| (g - r).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.1, "worst tracking error {worst} mm");
+    }
+
+    #[test]
+    fn same_seed_gives_identical_traces_and_another_seed_differs() {
+        let s = sine_scenario("");
+        let a = simulate(&s, MaglevController::by_name(&s, "rbf-pid").unwrap());
+        let b = simulate(&s, MaglevController::by_name(&s, "rbf-pid").unwrap());
+        assert_eq!(a, b);
+        let mut s2 = s.clone();
+        s2.sim.seed += 1;
+        let c = simulate(&s2, MaglevController::by_name(&s2, "rbf-pid").unwrap());
+        assert_ne!(a.get("gap"), c.get("gap"));
+    }
+}

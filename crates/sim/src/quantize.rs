@@ -1,0 +1,37 @@
+//! Converter quantization (SPEC §1): an n-bit converter spanning [lo, hi]
+//! maps a value to the nearest of its 2ⁿ codes, saturating at the ends.
+
+/// The value represented by the code nearest to `v` on an n-bit span.
+/// Non-finite inputs pass through unchanged, so faults stay visible.
+#[inline]
+pub fn quantize(v: f64, lo: f64, hi: f64, bits: u32) -> f64 {
+    if !v.is_finite() {
+        return v;
+    }
+    let levels = ((1u64 << bits) - 1) as f64;
+    let step = (hi - lo) / levels;
+    let code = ((v - lo) / step).round().clamp(0.0, levels);
+    lo + code * step
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantization_error_is_at_most_half_a_step_inside_the_span() {
+        let step = 10.0 / ((1u64 << 14) - 1) as f64;
+        for k in 0..10_000 {
+            let v = k as f64 * 1e-3;
+            let q = quantize(v, 0.0, 10.0, 14);
+            assert!((q - v).abs() <= 0.5 * step + 1e-12);
+        }
+    }
+
+    #[test]
+    fn quantization_saturates_at_the_span_and_passes_nan() {
+        assert_eq!(quantize(-3.0, 0.0, 10.0, 14), 0.0);
+        assert_eq!(quantize(11.0, 0.0, 10.0, 14), 10.0);
+        assert!(quantize(f64::NAN, 0.0, 10.0, 14).is_nan());
+    }
+}

@@ -1,0 +1,117 @@
+//! A small, seeded, portable PRNG: xoshiro256++ seeded by SplitMix64, with
+//! Gaussian draws by Box–Muller (through `libm`, so every platform gives the
+//! same bits). Each run owns its generator (SPEC §1): the same seed gives the
+//! same noise, whatever the thread count.
+
+/// xoshiro256++ (Blackman & Vigna), 2^256 − 1 period.
+#[derive(Debug, Clone)]
+pub struct Rng {
+    s: [u64; 4],
+    spare: Option<f64>,
+}
+
+fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl Rng {
+    /// A generator seeded from `seed` (SplitMix64 expansion).
+    pub fn new(seed: u64) -> Self {
+        let mut st = seed;
+        let s = [
+            splitmix64(&mut st),
+            splitmix64(&mut st),
+            splitmix64(&mut st),
+            splitmix64(&mut st),
+        ];
+        Self { s, spare: None }
+    }
+
+    /// A generator for stream `index` of a family seeded by `seed`
+    /// (e.g. sample `index` of a sweep), independent of evaluation order.
+    pub fn for_stream(seed: u64, index: u64) -> Self {
+        let mut st = seed ^ 0xD1B5_4A32_D192_ED03;
+        let a = splitmix64(&mut st);
+        Self::new(a ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17))
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        result
+    }
+
+    /// Uniform in [0, 1), 53 bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Standard normal, by the Box–Muller transform.
+    pub fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        // u1 in (0, 1] so the log is finite.
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        let r = libm::sqrt(-2.0 * libm::log(u1));
+        let th = 2.0 * core::f64::consts::PI * u2;
+        self.spare = Some(r * libm::sin(th));
+        r * libm::cos(th)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MOMENT_TOLERANCE: f64 = 0.02;
+
+    #[test]
+    fn same_seed_same_stream_and_different_seed_different_stream() {
+        let mut a = Rng::new(7);
+        let mut b = Rng::new(7);
+        let mut c = Rng::new(8);
+        let xa: Vec<u64> = (0..100).map(|_| a.next_u64()).collect();
+        let xb: Vec<u64> = (0..100).map(|_| b.next_u64()).collect();
+        let xc: Vec<u64> = (0..100).map(|_| c.next_u64()).collect();
+        assert_eq!(xa, xb);
+        assert_ne!(xa, xc);
+        assert_ne!(
+            Rng::for_stream(1, 0).next_u64(),
+            Rng::for_stream(1, 1).next_u64()
+        );
+    }
+
+    #[test]
+    fn normal_draws_have_zero_mean_and_unit_variance() {
+        let mut r = Rng::new(42);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| r.normal()).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < MOMENT_TOLERANCE);
+        assert!((var - 1.0).abs() < MOMENT_TOLERANCE);
+    }
+
+    #[test]
+    fn uniform_draws_stay_in_the_unit_interval() {
+        let mut r = Rng::new(3);
+        for _ in 0..10_000 {
+            let u = r.uniform();
+            assert!((0.0..1.0).contains(&u));
+        }
+    }
+}

@@ -1,0 +1,187 @@
+//! The result of one simulation (python-control's `TimeResponseData`): time,
+//! named signals with units, and a status. Metrics, figures and reports take
+//! only a `Trace`.
+
+use std::io::Write;
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Ran to the end.
+    Ok,
+    /// Stopped early at a detected fault.
+    Fault {
+        /// Why, in words (e.g. "non-finite plant state").
+        reason: String,
+        /// Simulated time of the fault (s).
+        t_s: f64,
+        /// Index of the sample at which it was detected.
+        sample: usize,
+    },
+}
+
+impl Status {
+    /// "ok" or "fault".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Fault { .. } => "fault",
+        }
+    }
+
+    /// The fault description, `None` when ok.
+    pub fn fault_message(&self) -> Option<String> {
+        match self {
+            Status::Ok => None,
+            Status::Fault {
+                reason,
+                t_s,
+                sample,
+            } => Some(format!("{reason} at t = {t_s:.6} s (sample {sample})")),
+        }
+    }
+}
+
+/// One named signal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Signal {
+    /// Name without unit, e.g. `gap`.
+    pub name: String,
+    /// Unit, e.g. `mm`; empty for dimensionless or mixed-unit values.
+    pub unit: String,
+    /// Samples, one per row of the trace.
+    pub data: Vec<f64>,
+}
+
+impl Signal {
+    /// The CSV column header: `name_unit`, or `name` without a unit.
+    pub fn header(&self) -> String {
+        if self.unit.is_empty() {
+            self.name.clone()
+        } else {
+            format!("{}_{}", self.name, self.unit)
+        }
+    }
+}
+
+/// A simulation result: equal-length signals (the first is time) and a status.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    /// The signals; `signals[0]` is time `t` in `s`.
+    pub signals: Vec<Signal>,
+    /// How the run ended.
+    pub status: Status,
+}
+
+impl Trace {
+    /// An empty trace with the given `(name, unit)` columns after time.
+    pub fn new(columns: &[(&str, &str)]) -> Self {
+        let mut signals = vec![Signal {
+            name: "t".into(),
+            unit: "s".into(),
+            data: Vec::new(),
+        }];
+        signals.extend(columns.iter().map(|(n, u)| Signal {
+            name: (*n).into(),
+            unit: (*u).into(),
+            data: Vec::new(),
+        }));
+        Self {
+            signals,
+            status: Status::Ok,
+        }
+    }
+
+    /// Reserves room for `n` rows.
+    pub fn reserve(&mut self, n: usize) {
+        for s in &mut self.signals {
+            s.data.reserve(n);
+        }
+    }
+
+    /// Appends one row: time, then one value per column, in order.
+    pub fn push(&mut self, t: f64, values: &[f64]) {
+        debug_assert_eq!(values.len() + 1, self.signals.len());
+        self.signals[0].data.push(t);
+        for (s, v) in self.signals[1..].iter_mut().zip(values) {
+            s.data.push(*v);
+        }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.signals[0].data.len()
+    }
+
+    /// True when there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The time column (s).
+    pub fn time(&self) -> &[f64] {
+        &self.signals[0].data
+    }
+
+    /// A signal by name (without unit).
+    pub fn get(&self, name: &str) -> Option<&[f64]> {
+        self.signals
+            .iter()
+            .find(|s| s.name == name)
+            .map(|s| s.data.as_slice())
+    }
+
+    /// Writes the trace as CSV, header `name_unit`, full round-trip
+    /// precision (Rust's shortest representation that parses back exactly).
+    pub fn write_csv<W: Write>(&self, w: W) -> Result<(), csv::Error> {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record(self.signals.iter().map(Signal::header))?;
+        let mut row = Vec::with_capacity(self.signals.len());
+        for k in 0..self.len() {
+            row.clear();
+            row.extend(self.signals.iter().map(|s| s.data[k].to_string()));
+            out.write_record(&row)?;
+        }
+        out.flush()?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_has_name_unit_headers_and_round_trips_values() {
+        let mut t = Trace::new(&[("gap", "mm"), ("kp", "")]);
+        t.push(0.0, &[8.0, 1.0 / 3.0]);
+        t.push(0.001, &[7.999, 2.5]);
+        let mut buf = Vec::new();
+        t.write_csv(&mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("t_s,gap_mm,kp"));
+        let second: Vec<f64> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(second, vec![0.0, 8.0, 1.0 / 3.0]);
+        assert_eq!(t.get("gap").unwrap(), &[8.0, 7.999]);
+        assert_eq!(t.len(), 2);
+    }
+
+    #[test]
+    fn fault_status_describes_reason_time_and_sample() {
+        let s = Status::Fault {
+            reason: "non-finite plant state".into(),
+            t_s: 1.5,
+            sample: 1500,
+        };
+        assert_eq!(s.as_str(), "fault");
+        let m = s.fault_message().unwrap();
+        assert!(m.contains("non-finite plant state") && m.contains("1.5") && m.contains("1500"));
+        assert_eq!(Status::Ok.fault_message(), None);
+    }
+}
