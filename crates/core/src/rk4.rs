@@ -61,8 +61,14 @@ impl<R: Real, const N: usize> Rk4<R, N> {
         }
         plant.derivative(t + h, &self.tmp, u, &mut self.k4);
         let sixth = h / R::from_f64(6.0);
-        for i in 0..N {
-            x[i] += sixth * (self.k1[i] + R::TWO * (self.k2[i] + self.k3[i]) + self.k4[i]);
+        for ((((xi, a), b), c), d) in x
+            .iter_mut()
+            .zip(&self.k1)
+            .zip(&self.k2)
+            .zip(&self.k3)
+            .zip(&self.k4)
+        {
+            *xi += sixth * (*a + R::TWO * (*b + *c) + *d);
         }
         plant.constrain(x);
     }

@@ -23,6 +23,9 @@
 //! [`loop_spectral_radius`] is exposed so tests and reports can check the
 //! stability of any gain set at any gap.
 
+// Dense linear algebra reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 use neuroctl_core::control::pid::PidGains;
 use neuroctl_core::plant::Plant;
 use neuroctl_core::plants::maglev::{Maglev, MaglevParams};

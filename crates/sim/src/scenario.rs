@@ -549,6 +549,11 @@ pub fn controllers(system: System) -> &'static [(&'static str, &'static str)] {
     }
 }
 
+enum Deser {
+    Toml(toml::de::Error),
+    Invalid(Invalid),
+}
+
 #[derive(Deserialize)]
 struct Peek {
     meta: PeekMeta,
@@ -566,42 +571,57 @@ impl Scenario {
         text: &str,
         overrides: &[(String, String)],
     ) -> Result<Self, ScenarioError> {
-        let mut table: toml::Table =
-            text.parse()
-                .map_err(|e: toml::de::Error| ScenarioError::Toml {
-                    origin: origin.into(),
-                    message: e.to_string(),
-                })?;
+        let toml_err = |e: toml::de::Error| ScenarioError::Toml {
+            origin: origin.into(),
+            message: e.to_string(),
+        };
+        let mut table: toml::Table = text.parse().map_err(toml_err)?;
+        // The file itself must be right, so its errors point at its own lines.
+        let file_scenario = Self::from_table_text(text, &table).map_err(|e| match e {
+            Deser::Toml(e) => toml_err(e),
+            Deser::Invalid(invalid) => ScenarioError::Invalid {
+                origin: origin.into(),
+                invalid,
+            },
+        })?;
+        if overrides.is_empty() {
+            return Ok(file_scenario);
+        }
         for (key, value) in overrides {
             crate::overrides::apply(&mut table, key, value)?;
         }
-        let doc = if overrides.is_empty() {
-            text.to_string()
-        } else {
-            toml::to_string(&table).map_err(|e| ScenarioError::Toml {
-                origin: origin.into(),
-                message: e.to_string(),
-            })?
-        };
-        let origin_desc = if overrides.is_empty() {
-            origin.to_string()
-        } else {
-            format!("{origin} (with --set)")
-        };
-        let peek: Peek = toml::from_str(&doc).map_err(|e| ScenarioError::Toml {
-            origin: origin_desc.clone(),
+        let keys = overrides
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let doc = toml::to_string(&table).map_err(|e| ScenarioError::Toml {
+            origin: origin.into(),
             message: e.to_string(),
         })?;
+        Self::from_table_text(&doc, &table).map_err(|e| match e {
+            Deser::Toml(e) => ScenarioError::Override {
+                key: keys.clone(),
+                reason: e.message().trim().to_string(),
+            },
+            Deser::Invalid(invalid) => ScenarioError::Invalid {
+                origin: format!("{origin} with --set {keys}"),
+                invalid,
+            },
+        })
+    }
+
+    fn from_table_text(doc: &str, table: &toml::Table) -> Result<Self, Deser> {
+        let peek: Peek = toml::from_str(doc).map_err(Deser::Toml)?;
         let scenario = match peek.meta.system {
             System::Maglev => {
-                let mut s: MaglevScenario =
-                    toml::from_str(&doc).map_err(|e| ScenarioError::Toml {
-                        origin: origin_desc.clone(),
-                        message: e.to_string(),
-                    })?;
+                let mut s: MaglevScenario = toml::from_str(doc).map_err(Deser::Toml)?;
                 let given = |k: &str| table.get("controller").is_some_and(|c| c.get(k).is_some());
                 // Gains and rates not given follow the design at the scenario's sample period.
-                if s.sim.dt_s != SimConfig::default().dt_s {
+                if s.sim.dt_s != SimConfig::default().dt_s
+                    && s.sim.dt_s.is_finite()
+                    && s.sim.dt_s > 0.0
+                {
                     let nominal = MaglevControllerConfig::nominal(s.sim.dt_s);
                     if !given("gains") {
                         s.controller.gains = nominal.gains;
@@ -614,12 +634,7 @@ impl Scenario {
                 Scenario::Maglev(s)
             }
         };
-        scenario
-            .validate()
-            .map_err(|invalid| ScenarioError::Invalid {
-                origin: origin_desc,
-                invalid,
-            })?;
+        scenario.validate().map_err(Deser::Invalid)?;
         Ok(scenario)
     }
 

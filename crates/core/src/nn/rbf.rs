@@ -47,11 +47,15 @@ impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
     #[inline]
     pub fn forward(&self, x: &[R; I], psi: &mut [R; H]) -> R {
         let mut y = R::ZERO;
-        for j in 0..H {
-            let d2 = sq_dist(x, &self.centres[j]);
-            let eta = self.widths[j];
-            psi[j] = (-d2 / (R::TWO * eta * eta)).exp();
-            y += self.weights[j] * psi[j];
+        for (((p, c), eta), w) in psi
+            .iter_mut()
+            .zip(&self.centres)
+            .zip(&self.widths)
+            .zip(&self.weights)
+        {
+            let d2 = sq_dist(x, c);
+            *p = (-d2 / (R::TWO * *eta * *eta)).exp();
+            y += *w * *p;
         }
         y
     }
@@ -66,9 +70,13 @@ impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
     #[inline]
     pub fn input_derivative(&self, x: &[R; I], psi: &[R; H], input: usize) -> R {
         let mut d = R::ZERO;
-        for j in 0..H {
-            let eta = self.widths[j];
-            d += self.weights[j] * psi[j] * (self.centres[j][input] - x[input]) / (eta * eta);
+        for (((p, c), eta), w) in psi
+            .iter()
+            .zip(&self.centres)
+            .zip(&self.widths)
+            .zip(&self.weights)
+        {
+            d += *w * *p * (c[input] - x[input]) / (*eta * *eta);
         }
         d
     }
@@ -76,18 +84,28 @@ impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
     /// ∂y/∂p for every parameter p at `x`, given the activations there.
     #[inline]
     pub fn gradient(&self, x: &[R; I], psi: &[R; H], g: &mut RbfGradient<R, I, H>) {
-        for j in 0..H {
-            let eta = self.widths[j];
-            let eta2 = eta * eta;
-            let wpsi = self.weights[j] * psi[j];
-            g.weights[j] = psi[j];
+        let params = self
+            .centres
+            .iter()
+            .zip(&self.widths)
+            .zip(&self.weights)
+            .zip(psi);
+        let grads = g
+            .centres
+            .iter_mut()
+            .zip(g.widths.iter_mut())
+            .zip(g.weights.iter_mut());
+        for ((((c, eta), w), p), ((gc, gw), gwt)) in params.zip(grads) {
+            let eta2 = *eta * *eta;
+            let wpsi = *w * *p;
+            *gwt = *p;
             let mut d2 = R::ZERO;
-            for i in 0..I {
-                let dx = x[i] - self.centres[j][i];
-                g.centres[j][i] = wpsi * dx / eta2;
+            for ((gci, xi), ci) in gc.iter_mut().zip(x).zip(c) {
+                let dx = *xi - *ci;
+                *gci = wpsi * dx / eta2;
                 d2 += dx * dx;
             }
-            g.widths[j] = wpsi * d2 / (eta2 * eta);
+            *gw = wpsi * d2 / (eta2 * *eta);
         }
     }
 

@@ -1,0 +1,298 @@
+//! CLI integration tests: `list`, `show` → `run FILE` round trip, the files
+//! `run` writes, and every class of bad input rejected with exit code 2, a
+//! message naming what and why, and no output written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn neuroctl(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_neuroctl"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("neuroctl-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn read_json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// Shortens a sine run so the debug-build tests stay fast.
+const SHORT_SINE: [&str; 4] = [
+    "--set",
+    "sim.duration_s=4.0",
+    "--set",
+    "metrics.settle_s=1.0",
+];
+
+#[test]
+fn list_names_every_builtin_scenario_and_controller() {
+    let o = neuroctl(&["list"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    for name in [
+        "maglev-positioning",
+        "maglev-sine-1hz",
+        "maglev-sine-10hz",
+        "rbf-pid",
+        "pid",
+        "constant",
+    ] {
+        assert!(text.contains(name), "list lacks {name}:\n{text}");
+    }
+}
+
+#[test]
+fn show_output_runs_as_a_file_with_the_same_result() {
+    let dir = tmp("roundtrip");
+    let o = neuroctl(&["show", "maglev-sine-10hz"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, stdout(&o)).unwrap();
+    // Showing the file gives back the same text: every default was explicit.
+    let again = neuroctl(&["show", file.to_str().unwrap()]);
+    assert_eq!(stdout(&again), stdout(&o));
+
+    let a = dir.join("a");
+    let b = dir.join("b");
+    let mut args = vec![
+        "run",
+        "maglev-sine-10hz",
+        "--controller",
+        "pid",
+        "--out",
+        a.to_str().unwrap(),
+    ];
+    args.extend(SHORT_SINE);
+    assert!(neuroctl(&args).status.success());
+    let mut args = vec![
+        "run",
+        file.to_str().unwrap(),
+        "--controller",
+        "pid",
+        "--out",
+        b.to_str().unwrap(),
+    ];
+    args.extend(SHORT_SINE);
+    assert!(neuroctl(&args).status.success());
+    assert_eq!(
+        read_json(&a.join("result.json")),
+        read_json(&b.join("result.json"))
+    );
+    assert_eq!(
+        std::fs::read(a.join("trace.csv")).unwrap(),
+        std::fs::read(b.join("trace.csv")).unwrap()
+    );
+}
+
+#[test]
+fn run_writes_result_json_and_trace_csv_as_documented() {
+    let dir = tmp("files");
+    let out = dir.join("out");
+    let mut args = vec![
+        "run",
+        "maglev-sine-1hz",
+        "--controller",
+        "rbf-pid",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(SHORT_SINE);
+    let o = neuroctl(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("mm²"), "summary table: {}", stdout(&o));
+
+    let r = read_json(&out.join("result.json"));
+    let keys: Vec<&str> = r.as_object().unwrap().keys().map(String::as_str).collect();
+    let mut sorted = keys.clone();
+    sorted.sort_unstable();
+    assert_eq!(
+        sorted,
+        [
+            "controller",
+            "fault",
+            "metrics",
+            "scenario",
+            "seed",
+            "status"
+        ]
+    );
+    assert_eq!(r["scenario"], "maglev-sine-1hz");
+    assert_eq!(r["controller"], "rbf-pid");
+    assert_eq!(r["seed"], 7);
+    assert_eq!(r["status"], "ok");
+    assert!(r["fault"].is_null());
+    assert_eq!(r["metrics"]["freq_hz"], 1.0);
+    assert!(r["metrics"]["ss_max_sq_err_mm2"].as_f64().unwrap() > 0.0);
+
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "t_s,ref_gap_mm,gap_mm,gap_filtered_mm,current_a,dac_v,kp,ki,kd,jacobian"
+    );
+    // 4 s at 1 kHz, plus the header.
+    assert_eq!(csv.lines().count(), 4001);
+    // No temporary files left behind.
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn positioning_reports_every_level_with_status_and_null_for_failures() {
+    let dir = tmp("levels");
+    let out = dir.join("out");
+    let o = neuroctl(&[
+        "run",
+        "maglev-positioning",
+        "--controller",
+        "pid",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = read_json(&out.join("result.json"));
+    let levels = r["metrics"]["levels"].as_array().unwrap();
+    let gaps: Vec<f64> = levels
+        .iter()
+        .map(|l| l["gap_mm"].as_f64().unwrap())
+        .collect();
+    assert_eq!(gaps, [7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0]);
+    for l in levels {
+        match l["status"].as_str().unwrap() {
+            "ok" => {
+                assert!(l["ss_max_sq_err_mm2"].as_f64().unwrap() >= 0.0);
+                assert!(l["reason"].is_null());
+            }
+            "failed" => {
+                assert!(l["ss_max_sq_err_mm2"].is_null());
+                assert!(!l["reason"].as_str().unwrap().is_empty());
+            }
+            s => panic!("status {s}"),
+        }
+    }
+    // The baseline is designed at 4 mm: it must hold its own design point.
+    assert_eq!(levels[3]["status"], "ok");
+}
+
+/// Asserts a bad-input run exits 2, names `needle`, and writes nothing.
+fn rejects(args: &[&str], needle: &str) {
+    let dir = tmp(&format!(
+        "bad-{}",
+        needle.replace(|c: char| !c.is_alphanumeric(), "")
+    ));
+    let out = dir.join("out");
+    let mut full: Vec<&str> = args.to_vec();
+    full.extend(["--out", out.to_str().unwrap()]);
+    let o = neuroctl(&full);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "args {args:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "args {args:?}: message lacks `{needle}`: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists(), "output written for bad input {args:?}");
+}
+
+#[test]
+fn unknown_scenario_is_rejected() {
+    rejects(&["run", "no-such-scenario"], "no-such-scenario");
+}
+
+#[test]
+fn unknown_controller_is_rejected_with_the_available_ones() {
+    rejects(&["run", "maglev-sine-1hz", "--controller", "lqr"], "lqr");
+    rejects(
+        &["run", "maglev-sine-1hz", "--controller", "lqr"],
+        "rbf-pid",
+    );
+}
+
+#[test]
+fn bad_set_keys_and_values_are_rejected() {
+    rejects(&["run", "maglev-sine-1hz", "--set", "plant.mass=1"], "mass");
+    rejects(
+        &["run", "maglev-sine-1hz", "--set", "plant.mass_kg=heavy"],
+        "plant.mass_kg",
+    );
+    rejects(
+        &["run", "maglev-sine-1hz", "--set", "plant.mass_kg=nan"],
+        "plant.mass_kg",
+    );
+    rejects(
+        &["run", "maglev-sine-1hz", "--set", "plant.mass_kg=-0.75"],
+        "plant.mass_kg",
+    );
+    rejects(
+        &["run", "maglev-sine-1hz", "--set", "sim.dt_s=0"],
+        "sim.dt_s",
+    );
+    rejects(
+        &["run", "maglev-sine-1hz", "--set", "sim.duration_s=0.0001"],
+        "sim.duration_s",
+    );
+    rejects(
+        &[
+            "run",
+            "maglev-sine-1hz",
+            "--set",
+            "reference.sine.offset_mm=9",
+        ],
+        "reference.sine.offset_mm",
+    );
+    rejects(
+        &[
+            "run",
+            "maglev-sine-1hz",
+            "--set",
+            "controller.output_filter_hz=600",
+        ],
+        "controller.output_filter_hz",
+    );
+    rejects(&["run", "maglev-sine-1hz", "--set", "novalue"], "KEY=VALUE");
+}
+
+#[test]
+fn invalid_files_are_rejected_with_the_file_and_the_key() {
+    let dir = tmp("files-bad");
+    let cases: [(&str, &[u8], &str); 5] = [
+        ("unknown.toml", b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim]\nfoo = 1\n[reference.sine]\n", "foo"),
+        ("wrongtype.toml", b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim]\nn_sub = 'four'\n[reference.sine]\n", "n_sub"),
+        ("truncated.toml", b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim\n", "line"),
+        ("empty.toml", b"", "meta"),
+        ("binary.toml", b"\xff\xfe\x00garbage", "UTF-8"),
+    ];
+    for (name, bytes, needle) in cases {
+        let f = dir.join(name);
+        std::fs::write(&f, bytes).unwrap();
+        rejects(&["run", f.to_str().unwrap()], needle);
+        rejects(&["run", f.to_str().unwrap()], name);
+    }
+}
+
+#[test]
+fn show_rejects_bad_input_too() {
+    let o = neuroctl(&["show", "maglev-sine-1hz", "--set", "sensor.adc_bits=0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("sensor.adc_bits"));
+}
