@@ -37,6 +37,15 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Show the PID baseline's design and the sampled-loop stability of a
+    /// maglev scenario's gains at each gap (SPEC §3.3).
+    Design {
+        /// A built-in maglev scenario name or a TOML file.
+        scenario: String,
+        /// Override a key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Run one experiment; write DIR/result.json and DIR/trace.csv.
     Run {
         /// A built-in scenario name or a TOML file.
@@ -107,6 +116,13 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             let ov = parse_overrides(&set)?;
             let s = load(&scenario, &ov).map_err(bad_input)?;
             print!("{}", s.to_toml());
+            Ok(0)
+        }
+        Command::Design { scenario, set } => {
+            let ov = parse_overrides(&set)?;
+            let s = load(&scenario, &ov).map_err(bad_input)?;
+            let neuroctl_sim::Scenario::Maglev(m) = &s;
+            print!("{}", neuroctl_sim::design::report(m));
             Ok(0)
         }
         Command::Run {

@@ -301,6 +301,57 @@ pub fn design_pid(m: &LoopModel, y0_mm: f64) -> PidDesign {
     best.expect("the scan is not empty")
 }
 
+/// The loop model of a maglev scenario (its plant, actuator and filters).
+pub fn loop_model(s: &crate::scenario::MaglevScenario) -> LoopModel {
+    LoopModel {
+        plant: s.plant.params(),
+        amp_gain_a_per_v: s.actuator.amp_gain_a_per_v,
+        dt_s: s.sim.dt_s,
+        output_filter_hz: s.controller.output_filter_hz,
+        measurement_filter_hz: s.controller.measurement_filter_hz,
+        prewarp: s.controller.prewarp,
+    }
+}
+
+/// A text report: the design at the scenario's design gap on its plant, and
+/// the spectral radius of the sampled loop with the scenario's gains at
+/// 1 … 7 mm.
+pub fn report(s: &crate::scenario::MaglevScenario) -> String {
+    use std::fmt::Write;
+    let m = loop_model(s);
+    let y0 = s.controller.design_gap_mm;
+    let d = design_pid(&m, y0);
+    let a = (linearize(&m.plant, y0 * 1e-3).0)[1][0].sqrt();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Pole-placement design at {y0} mm (SPEC §3.3, crates/sim/src/design.rs):"
+    );
+    let _ = writeln!(out, "  open-loop unstable pole a = {a:.1} rad/s");
+    let _ = writeln!(
+        out,
+        "  best p = {:.2} a = {:.1} rad/s -> kp = {:.4}, ki = {:.5}, kd = {:.3} (V/mm per sample); radius {:.4}",
+        d.pole_ratio, d.pole_rad_s, d.gains.kp, d.gains.ki, d.gains.kd, d.spectral_radius
+    );
+    let g = &s.controller.gains;
+    let gains = PidGains {
+        kp: g.kp,
+        ki: g.ki,
+        kd: g.kd,
+    };
+    let _ = writeln!(
+        out,
+        "Scenario gains kp = {:.4}, ki = {:.5}, kd = {:.3}; sampled-loop spectral radius:",
+        g.kp, g.ki, g.kd
+    );
+    for mm in 1..=7 {
+        let rho = loop_spectral_radius(&m, &gains, mm as f64);
+        let verdict = if rho < 1.0 { "stable" } else { "UNSTABLE" };
+        let _ = writeln!(out, "  {mm} mm: {rho:.4} ({verdict})");
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

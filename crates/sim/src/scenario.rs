@@ -414,11 +414,11 @@ impl Default for ConstantConfig {
 /// that one sample changes a gain by `ΔK_X / K_X = c · e · J · x_X` (mm²/V).
 ///
 /// SPEC §3.2 leaves η_P, η_I, η_D open "so that the adaptation visibly
-/// acts". With c = 1 a positioning run moves k_i by ~30 % and k_d by ~10 %
-/// during the transients (visible in the gain plots, Fig. 13/20) and leaves
-/// the stable levels' errors unchanged; c = 0.1 moves the gains by < 3 %
-/// (invisible), c = 10 drives k_p, k_i up by orders of magnitude at the low
-/// gaps and loses the 3 mm level. The README's table shows c = 1.
+/// acts". With c = 1 a positioning run raises k_i by 40 % over the 7 → 3 mm
+/// levels (mostly at lift-off) and moves k_p, k_d by ~2 %, visibly in the
+/// gain plots (Fig. 13/20); c = 0.1 keeps the gains within a few percent;
+/// c = 10 drives k_p, k_i up by orders of magnitude at the low gaps and
+/// loses the 3 mm level. The README's tables use c = 1.
 pub const RELATIVE_TUNING_RATE: f64 = 1.0;
 
 impl Default for TuningConfig {
