@@ -26,6 +26,7 @@ pub mod nn;
 pub mod plant;
 pub mod plants;
 pub mod real;
+pub mod reference;
 pub mod rk4;
 
 pub use real::Real;

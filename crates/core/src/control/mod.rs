@@ -10,8 +10,11 @@
 //! - [`maglev`]: paper B's loop — the RBF-NN self-tuning incremental PID
 //!   (`rbf-pid`), its fixed-gain baseline (`pid`), and the open-loop
 //!   `constant` (SPEC §3.2–3.3).
+//! - [`rrnn_smc`]: paper A's per-axis RRNN sliding-mode controller and its
+//!   baselines `rnn` and `smc-pid` (SPEC §2.2–2.3).
 pub mod maglev;
 pub mod pid;
+pub mod rrnn_smc;
 
 use crate::Real;
 

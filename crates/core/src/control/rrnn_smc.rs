@@ -1,0 +1,527 @@
+//! Robust recurrent-neural-network sliding-mode control, one axis — paper A
+//! eqs. (11)–(44), SPEC §2.2–2.3 (signs corrected).
+//!
+//! ```text
+//! e  = θ_m − θ_r,   ė = θ̇_m − θ̂̇_r,   ∫e += e T
+//! S  = ė + 2λ e + λ² ∫e                                   (11)
+//! x  = [e / e_scale, ė / ė_scale]
+//! Ŵ_RNN = Σ_k Φ_k Θ_k(x; δ, v, r, Θ(N−1))                 (31)–(32)
+//! U  = Ŵ_RNN + U_r + K_s S,   U_r = Ĥ                     (29), (30), (34), (43)
+//! dΦ_k/dt  = α1 S Θ_k                                     (39)
+//! dδ_ik/dt = α2 S Φ_k ∂Θ_k/∂δ_ik                          (40)
+//! dv_ik/dt = α3 S Φ_k ∂Θ_k/∂v_ik                          (41)
+//! dr_k/dt  = α4 S Φ_k ∂Θ_k/∂r_k                           (42)
+//! dĤ/dt    = α5 S                                         (44)
+//! ```
+//!
+//! With the computed-torque structure `B_n⁻¹Ṡ = B_n⁻¹A_n S + W − U`, the
+//! ideal law `U = W + K_s S` gives `B_n⁻¹Ṡ = (B_n⁻¹A_n − K_s) S` and
+//! `V₁ = ½ B_n⁻¹ S²` (positive: the paper prints it negative). The network
+//! and Ĥ learn W online; the Lyapunov function
+//! `V = ½ B_n⁻¹ S² + Σ Φ̃²/(2α1) + … + H̃²/(2α5)` is non-increasing under the
+//! laws above.
+//!
+//! **Variants** ([`Law`]): `rrnn-smc` (the paper's), `rnn` (no robust
+//! compensator Ĥ, the paper's baseline), `smc-pid` (K_s S alone, i.e. a PID
+//! with K_p = 2λK_s, K_i = λ²K_s, K_d = K_s). [`AxisControllerParams::
+//! model_feedforward`] adds the ideal W computed from the nominal model
+//! (A_n, B_n) and the reference acceleration — the paper's eq. (19)
+//! computed-torque law — used by the Lyapunov tests.
+//!
+//! **Discretization.** Every T: read the encoder → e, ė, ∫e, S → forward
+//! pass → U → saturate → parameter updates `p += g·α·(…)` with the
+//! pre-update Φ → store Θ(N). Whether the paper's rates include T is not
+//! known: by default (`PerSample = false`) the continuous laws are integrated
+//! by forward Euler (g = T); the other reading uses g = 1.
+//!
+//! **Velocity.** ė uses the reference velocity minus a filtered backward
+//! difference of the encoder angle (eq. 41 low-pass, cutoff
+//! `velocity_filter_hz`): one encoder count (1 µm, 1.57 mrad) per 1 ms
+//! sample is a 1.57 rad/s step.
+//!
+//! **Projection** keeps δ ≥ δ_min, |r_k| ≤ r_max, |Φ_k| ≤ U_max and
+//! |Ĥ| ≤ U_max; projection onto a convex set keeps the Lyapunov argument.
+
+use super::Controller;
+use crate::filter::{check_range, LowPass, LowPassParams, ParamError};
+use crate::nn::recurrent::RecurrentGaussian;
+use crate::Real;
+
+/// Network inputs m = 2 ([e, ė]).
+pub const INPUTS: usize = 2;
+
+/// The three controllers of SPEC §2.3.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Law {
+    /// U = Ŵ_RNN + U_r + K_s S.
+    RrnnSmc,
+    /// U = Ŵ_RNN + K_s S.
+    Rnn,
+    /// U = K_s S.
+    SmcPid,
+}
+
+/// Parameters of one axis' controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisControllerParams<R> {
+    /// T (s). Paper A: 1 ms.
+    pub dt_s: R,
+    /// Which controller.
+    pub law: Law,
+    /// λ (1/s): 60 (x), 90 (y).
+    pub lambda_per_s: R,
+    /// K_s (A per rad/s): 0.55 (x), 0.75 (y).
+    pub ks: R,
+    /// α1 … α5: (0.9, 0.007, 0.001, 0.01, 0.02) x, (0.75, 0.005, 0.001,
+    /// 0.001, 0.21) y.
+    pub alpha: [R; 5],
+    /// Read the rates as per-sample increments (g = 1) instead of
+    /// continuous-time rates integrated by Euler (g = T, the default).
+    pub per_sample_rates: bool,
+    /// e_scale (rad): the angle of 10 µm of table travel *(est.)*.
+    pub e_scale_rad: R,
+    /// ė_scale (rad/s): the angle rate of 1 mm/s *(est.)*.
+    pub edot_scale_rad_s: R,
+    /// U_max (A): the drive's current limit, 3.96 A (3.8 N·m).
+    pub u_max_a: R,
+    /// δ_min, the smallest width (projection) *(est.)* 0.05.
+    pub delta_min: R,
+    /// r_max, the largest |r_k| (projection) *(est.)* 1.
+    pub r_max: R,
+    /// Cutoff of the encoder-velocity filter (Hz) *(est.)* 100 Hz.
+    pub velocity_filter_hz: R,
+    /// Add the ideal computed-torque W from the nominal model (eq. 19).
+    pub model_feedforward: bool,
+    /// A_n = −B/J (1/s), nominal, for the feedforward and V.
+    pub a_n: R,
+    /// B_n = K_t/J (rad/s² per A), nominal.
+    pub b_n: R,
+}
+
+impl<R: Real> AxisControllerParams<R> {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let big = R::from_f64(1e9);
+        check_range("dt_s", self.dt_s, R::from_f64(1e-6), R::ONE)?;
+        check_range("lambda_per_s", self.lambda_per_s, R::ZERO, big)?;
+        check_range("ks", self.ks, R::ZERO, big)?;
+        for a in self.alpha {
+            check_range("alpha", a, R::ZERO, big)?;
+        }
+        check_range("e_scale_rad", self.e_scale_rad, R::from_f64(1e-12), big)?;
+        check_range("edot_scale_rad_s", self.edot_scale_rad_s, R::from_f64(1e-12), big)?;
+        check_range("u_max_a", self.u_max_a, R::from_f64(1e-9), big)?;
+        check_range("delta_min", self.delta_min, R::from_f64(1e-9), big)?;
+        check_range("r_max", self.r_max, R::ZERO, big)?;
+        check_range("a_n", self.a_n, -big, big)?;
+        check_range("b_n", self.b_n, R::from_f64(1e-12), big)?;
+        LowPassParams { cutoff_hz: self.velocity_filter_hz, dt_s: self.dt_s, prewarp: false }
+            .validate()
+            .map_err(|_| ParamError::OutOfRange("velocity_filter_hz"))
+    }
+}
+
+/// The reference of one axis at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AxisReference<R> {
+    /// θ_m (rad).
+    pub angle_rad: R,
+    /// θ̇_m (rad/s).
+    pub rate_rad_s: R,
+    /// θ̈_m (rad/s²), used only by the model feedforward.
+    pub accel_rad_s2: R,
+}
+
+/// The measurement of one axis at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AxisMeasurement<R> {
+    /// θ_r from the encoder (rad).
+    pub angle_rad: R,
+    /// An exact rate θ̇_r if the caller has one (tests); `None` uses the
+    /// filtered encoder difference.
+    pub rate_rad_s: Option<R>,
+}
+
+/// What one sample did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AxisDiagnostics<R> {
+    /// The command U after saturation (A).
+    pub u: R,
+    /// The sliding variable S (rad/s).
+    pub s: R,
+    /// e (rad).
+    pub e: R,
+    /// ė (rad/s).
+    pub edot: R,
+    /// Ŵ_RNN (A).
+    pub w_rnn: R,
+    /// Ĥ (A).
+    pub h_hat: R,
+    /// ‖Φ‖ (A).
+    pub phi_norm: R,
+    /// Total rejected (non-finite) samples so far.
+    pub rejected: u32,
+}
+
+/// One axis' controller with `K` hidden neurons (paper: 10).
+#[derive(Debug, Clone)]
+pub struct RrnnSmc<R: Real, const K: usize> {
+    params: AxisControllerParams<R>,
+    net: RecurrentGaussian<R, INPUTS, K>,
+    initial: RecurrentGaussian<R, INPUTS, K>,
+    h_hat: R,
+    integral: R,
+    prev_angle: R,
+    rate_filter: LowPass<R>,
+    started: bool,
+    last: AxisDiagnostics<R>,
+    rejected: u32,
+}
+
+impl<R: Real, const K: usize> RrnnSmc<R, K> {
+    /// A controller with the SPEC §2.2 initial network.
+    pub fn new(params: AxisControllerParams<R>) -> Self {
+        Self::with_network(params, RecurrentGaussian::initial())
+    }
+
+    /// A controller with a given initial network.
+    pub fn with_network(params: AxisControllerParams<R>, net: RecurrentGaussian<R, INPUTS, K>) -> Self {
+        Self {
+            params,
+            net,
+            initial: net,
+            h_hat: R::ZERO,
+            integral: R::ZERO,
+            prev_angle: R::ZERO,
+            rate_filter: LowPass::new(&LowPassParams {
+                cutoff_hz: params.velocity_filter_hz,
+                dt_s: params.dt_s,
+                prewarp: false,
+            }),
+            started: false,
+            last: AxisDiagnostics::default(),
+            rejected: 0,
+        }
+    }
+
+    /// The network.
+    pub fn network(&self) -> &RecurrentGaussian<R, INPUTS, K> {
+        &self.net
+    }
+
+    /// Ĥ.
+    pub fn h_hat(&self) -> R {
+        self.h_hat
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &AxisControllerParams<R> {
+        &self.params
+    }
+
+    /// The Lyapunov function `½ B_n⁻¹ S² + ΣΦ²/(2α1) + Ĥ²/(2α5)` at the
+    /// last sample (the parameter terms with the optimum at 0; a term whose
+    /// rate is 0 is left out).
+    pub fn lyapunov(&self) -> R {
+        let p = &self.params;
+        let mut v = R::HALF * self.last.s.sq() / p.b_n;
+        if p.law != Law::SmcPid && p.alpha[0] > R::ZERO {
+            v += self.net.weights_norm_sq() / (R::TWO * p.alpha[0]);
+        }
+        if p.law == Law::RrnnSmc && p.alpha[4] > R::ZERO {
+            v += self.h_hat.sq() / (R::TWO * p.alpha[4]);
+        }
+        v
+    }
+}
+
+impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
+    type Reference = AxisReference<R>;
+    type Measurement = AxisMeasurement<R>;
+    /// The current command U (A), within ±U_max.
+    type Output = R;
+    type Diagnostics = AxisDiagnostics<R>;
+
+    fn update(&mut self, r: &AxisReference<R>, m: &AxisMeasurement<R>) -> (R, AxisDiagnostics<R>) {
+        let p = self.params;
+        let finite_in = r.angle_rad.is_finite()
+            && r.rate_rad_s.is_finite()
+            && r.accel_rad_s2.is_finite()
+            && m.angle_rad.is_finite()
+            && m.rate_rad_s.is_none_or(|v| v.is_finite());
+        if !finite_in {
+            self.rejected = self.rejected.saturating_add(1);
+            self.last.rejected = self.rejected;
+            return (self.last.u, self.last);
+        }
+        // Velocity estimate (the filter state is committed below).
+        let mut filter = self.rate_filter;
+        let rate = match m.rate_rad_s {
+            Some(v) => v,
+            None if !self.started => {
+                filter.reset(R::ZERO);
+                R::ZERO
+            }
+            None => filter.update((m.angle_rad - self.prev_angle) / p.dt_s),
+        };
+        let e = r.angle_rad - m.angle_rad;
+        let edot = r.rate_rad_s - rate;
+        let integral = self.integral + e * p.dt_s;
+        let lam = p.lambda_per_s;
+        let s = edot + R::TWO * lam * e + lam * lam * integral;
+
+        let use_net = p.law != Law::SmcPid;
+        let x = [e / p.e_scale_rad, edot / p.edot_scale_rad_s];
+        let pass = self.net.forward(&x);
+        let w_rnn = if use_net { pass.output } else { R::ZERO };
+        let h = if p.law == Law::RrnnSmc { self.h_hat } else { R::ZERO };
+        let mut u = w_rnn + h + p.ks * s;
+        if p.model_feedforward {
+            // Eq. (19): W = B_n⁻¹[θ̈_m − A_n θ̇_r + 2λė + λ²e] − B_n⁻¹A_n S.
+            let w = (r.accel_rad_s2 - p.a_n * rate + R::TWO * lam * edot + lam * lam * e - p.a_n * s) / p.b_n;
+            u += w;
+        }
+        let u = u.clamp(-p.u_max_a, p.u_max_a);
+
+        // Adaptation, with the pre-update Φ.
+        let g = if p.per_sample_rates { R::ONE } else { p.dt_s };
+        let mut next = self.net;
+        let mut h_next = self.h_hat;
+        if use_net {
+            for k in 0..K {
+                let phi = self.net.weights[k];
+                next.weights[k] = (phi + g * p.alpha[0] * s * pass.theta[k]).clamp(-p.u_max_a, p.u_max_a);
+                for i in 0..INPUTS {
+                    let dd = self.net.d_theta_d_width(&pass, i, k);
+                    let dv = self.net.d_theta_d_centre(&pass, i, k);
+                    next.widths[k][i] = (self.net.widths[k][i] + g * p.alpha[1] * s * phi * dd).max(p.delta_min);
+                    next.centres[k][i] += g * p.alpha[2] * s * phi * dv;
+                }
+                let dr = self.net.d_theta_d_recurrence(&pass, k);
+                next.recurrence[k] = (self.net.recurrence[k] + g * p.alpha[3] * s * phi * dr).clamp(-p.r_max, p.r_max);
+            }
+            next.theta_prev = pass.theta;
+        }
+        if p.law == Law::RrnnSmc {
+            h_next = (self.h_hat + g * p.alpha[4] * s).clamp(-p.u_max_a, p.u_max_a);
+        }
+        if !(u.is_finite() && s.is_finite() && integral.is_finite() && next.is_finite() && h_next.is_finite()) {
+            self.rejected = self.rejected.saturating_add(1);
+            self.last.rejected = self.rejected;
+            return (self.last.u, self.last);
+        }
+        // Commit.
+        self.net = next;
+        self.h_hat = h_next;
+        self.integral = integral;
+        self.prev_angle = m.angle_rad;
+        self.rate_filter = filter;
+        self.started = true;
+        self.last = AxisDiagnostics {
+            u,
+            s,
+            e,
+            edot,
+            w_rnn,
+            h_hat: self.h_hat,
+            phi_norm: self.net.weights_norm_sq().sqrt(),
+            rejected: self.rejected,
+        };
+        (u, self.last)
+    }
+
+    fn reset(&mut self) {
+        *self = Self::with_network(self.params, self.initial);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::Plant;
+    use crate::rk4::Rk4;
+
+    /// θ̈ = A_n θ̇ + B_n U: the nominal model (no friction, disturbance, lag).
+    struct Nominal {
+        a_n: f64,
+        b_n: f64,
+    }
+
+    impl Plant<f64, 2> for Nominal {
+        type Input = f64;
+        fn derivative(&self, _t: f64, x: &[f64; 2], u: &f64, dx: &mut [f64; 2]) {
+            dx[0] = x[1];
+            dx[1] = self.a_n * x[1] + self.b_n * u;
+        }
+    }
+
+    fn params(law: Law, feedforward: bool, dt: f64) -> AxisControllerParams<f64> {
+        let (j, b, kt) = (2.9e-3, 0.1003, 0.96);
+        AxisControllerParams {
+            dt_s: dt,
+            law,
+            lambda_per_s: 60.0,
+            ks: 0.55,
+            alpha: [0.9, 0.007, 0.001, 0.01, 0.02],
+            per_sample_rates: false,
+            e_scale_rad: 2.0 * core::f64::consts::PI * 10e-6 / 4e-3,
+            edot_scale_rad_s: 2.0 * core::f64::consts::PI * 1e-3 / 4e-3,
+            u_max_a: 1e3,
+            delta_min: 0.05,
+            r_max: 1.0,
+            velocity_filter_hz: 100.0,
+            model_feedforward: feedforward,
+            a_n: -b / j,
+            b_n: kt / j,
+        }
+    }
+
+    /// Runs the nominal plant at rest with a zero reference from an initial
+    /// angle error, exact measurement; returns (t, S, V) per sample.
+    fn run(law: Law, dt: f64, alpha_scale: f64, t_end: f64) -> [(f64, f64, f64); 3] {
+        let mut p = params(law, true, dt);
+        for a in &mut p.alpha {
+            *a *= alpha_scale;
+        }
+        let plant = Nominal { a_n: p.a_n, b_n: p.b_n };
+        let mut c = RrnnSmc::<f64, 10>::new(p);
+        let mut x = [-0.01, 0.0];
+        let mut rk = Rk4::<f64, 2>::new();
+        let r = AxisReference::default();
+        let n = (t_end / dt).round() as usize;
+        let mut out = [(0.0, 0.0, 0.0); 3];
+        for k in 0..n {
+            let (u, d) = c.update(&r, &AxisMeasurement { angle_rad: x[0], rate_rad_s: Some(x[1]) });
+            if k == 0 {
+                out[0] = (0.0, d.s, c.lyapunov());
+            }
+            if k == n / 2 {
+                out[1] = (k as f64 * dt, d.s, c.lyapunov());
+            }
+            out[2] = (k as f64 * dt, d.s, c.lyapunov());
+            rk.advance(&plant, k as f64 * dt, &mut x, &u, dt, 4);
+        }
+        out
+    }
+
+    #[test]
+    fn without_the_network_s_decays_at_the_computed_torque_closed_loop_rate() {
+        // B_n⁻¹Ṡ = (B_n⁻¹A_n − K_s) S  ⇒  S(t) = S(0) e^{(A_n − B_n K_s) t}.
+        let dt = 1e-5;
+        let p = params(Law::SmcPid, true, dt);
+        let rate = p.a_n - p.b_n * p.ks;
+        let [s0, s1, _] = run(Law::SmcPid, dt, 1.0, 0.02);
+        let predicted = s0.1 * (rate * s1.0).exp();
+        // Discretization: ZOH over T and the one-sample-old S give O(|rate| T).
+        let tolerance = 5.0 * (rate * dt).abs();
+        assert!(((s1.1 - predicted) / predicted).abs() < tolerance, "{} vs {predicted}", s1.1);
+    }
+
+    #[test]
+    fn with_the_network_the_lyapunov_function_does_not_grow() {
+        // With all four laws and Ĥ adapting, V = ½B_n⁻¹S² + |Φ|²/(2α1) +
+        // Ĥ²/(2α5) is non-increasing in continuous time; sampled, it may grow
+        // only by the discretization error. Rates are raised so the network
+        // actually moves.
+        let dt = 1e-5;
+        let mut p = params(Law::RrnnSmc, true, dt);
+        for a in &mut p.alpha {
+            *a *= 1000.0;
+        }
+        let plant = Nominal { a_n: p.a_n, b_n: p.b_n };
+        let mut c = RrnnSmc::<f64, 10>::new(p);
+        let mut x = [-0.01, 0.0];
+        let mut rk = Rk4::<f64, 2>::new();
+        let r = AxisReference::default();
+        let mut v_prev = f64::INFINITY;
+        let mut v0 = 0.0;
+        let mut moved = 0.0f64;
+        for k in 0..4000 {
+            let (u, _) = c.update(&r, &AxisMeasurement { angle_rad: x[0], rate_rad_s: Some(x[1]) });
+            let v = c.lyapunov();
+            if k == 0 {
+                v0 = v;
+            }
+            // Per-step growth bounded by O(T) relative.
+            assert!(v <= v_prev * (1.0 + 50.0 * dt) + 1e-15, "k={k}: V {v} > {v_prev}");
+            v_prev = v;
+            moved = moved.max(c.network().weights_norm_sq().sqrt());
+            rk.advance(&plant, k as f64 * dt, &mut x, &u, dt, 2);
+        }
+        assert!(v_prev < v0, "V must decrease overall: {v0} -> {v_prev}");
+        assert!(moved > 1e-6, "the network did not adapt");
+    }
+
+    #[test]
+    fn smc_pid_equals_a_pid_with_2_lambda_ks_lambda2_ks_and_ks() {
+        let p = params(Law::SmcPid, false, 1e-3);
+        let mut c = RrnnSmc::<f64, 10>::new(p);
+        let (kp, ki, kd) = (2.0 * p.lambda_per_s * p.ks, p.lambda_per_s.powi(2) * p.ks, p.ks);
+        let mut integral = 0.0;
+        for k in 0..200 {
+            let t = k as f64 * 1e-3;
+            let r = AxisReference { angle_rad: (3.0 * t).sin(), rate_rad_s: 3.0 * (3.0 * t).cos(), accel_rad_s2: 0.0 };
+            let m = AxisMeasurement { angle_rad: 0.2 * t, rate_rad_s: Some(0.2) };
+            let (u, _) = c.update(&r, &m);
+            let e = r.angle_rad - m.angle_rad;
+            integral += e * 1e-3;
+            let pid = kp * e + ki * integral + kd * (r.rate_rad_s - 0.2);
+            assert!((u - pid).abs() < 1e-9 * (1.0 + pid.abs()));
+        }
+    }
+
+    #[test]
+    fn output_is_saturated_and_state_stays_finite_on_bad_input() {
+        let mut p = params(Law::RrnnSmc, false, 1e-3);
+        p.u_max_a = 3.96;
+        let mut c = RrnnSmc::<f64, 10>::new(p);
+        let r = AxisReference { angle_rad: 100.0, rate_rad_s: 0.0, accel_rad_s2: 0.0 };
+        let (u, _) = c.update(&r, &AxisMeasurement { angle_rad: 0.0, rate_rad_s: None });
+        assert_eq!(u, 3.96);
+        let (u2, d) = c.update(&r, &AxisMeasurement { angle_rad: f64::NAN, rate_rad_s: None });
+        assert_eq!(u2, u);
+        assert_eq!(d.rejected, 1);
+        assert!(c.network().is_finite() && c.h_hat().is_finite());
+        let (u3, d) = c.update(&AxisReference { angle_rad: f64::INFINITY, ..r }, &AxisMeasurement::default());
+        assert_eq!((u3, d.rejected), (u, 2));
+    }
+
+    #[test]
+    fn rnn_has_no_robust_term_and_rrnn_learns_h() {
+        for (law, expect_h) in [(Law::Rnn, false), (Law::RrnnSmc, true)] {
+            let mut c = RrnnSmc::<f64, 10>::new(params(law, false, 1e-3));
+            let r = AxisReference { angle_rad: 0.01, ..Default::default() };
+            for _ in 0..10 {
+                c.update(&r, &AxisMeasurement { angle_rad: 0.0, rate_rad_s: Some(0.0) });
+            }
+            assert_eq!(c.h_hat() != 0.0, expect_h, "{law:?}");
+            assert!(c.network().weights_norm_sq() > 0.0);
+        }
+    }
+
+    #[test]
+    fn controller_runs_in_f32() {
+        let p = params(Law::RrnnSmc, false, 1e-3);
+        let pf = AxisControllerParams::<f32> {
+            dt_s: 1e-3,
+            law: Law::RrnnSmc,
+            lambda_per_s: 60.0,
+            ks: 0.55,
+            alpha: [0.9, 0.007, 0.001, 0.01, 0.02],
+            per_sample_rates: false,
+            e_scale_rad: p.e_scale_rad as f32,
+            edot_scale_rad_s: p.edot_scale_rad_s as f32,
+            u_max_a: 3.96,
+            delta_min: 0.05,
+            r_max: 1.0,
+            velocity_filter_hz: 100.0,
+            model_feedforward: false,
+            a_n: p.a_n as f32,
+            b_n: p.b_n as f32,
+        };
+        pf.validate().unwrap();
+        let mut c = RrnnSmc::<f32, 10>::new(pf);
+        let (u, _) = c.update(&AxisReference { angle_rad: 0.01, ..Default::default() }, &AxisMeasurement::default());
+        assert!(u.is_finite());
+    }
+}
