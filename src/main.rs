@@ -75,17 +75,11 @@ struct Failure {
 }
 
 fn bad_input(e: impl Into<anyhow::Error>) -> Failure {
-    Failure {
-        code: 2,
-        error: e.into(),
-    }
+    Failure { code: 2, error: e.into() }
 }
 
 fn internal(e: impl Into<anyhow::Error>) -> Failure {
-    Failure {
-        code: 1,
-        error: e.into(),
-    }
+    Failure { code: 1, error: e.into() }
 }
 
 fn main() -> ExitCode {
@@ -121,42 +115,32 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
         Command::Design { scenario, set } => {
             let ov = parse_overrides(&set)?;
             let s = load(&scenario, &ov).map_err(bad_input)?;
-            let neuroctl_sim::Scenario::Maglev(m) = &s;
+            let neuroctl_sim::Scenario::Maglev(m) = &s else {
+                return Err(bad_input(anyhow::anyhow!(
+                    "`design` is for maglev scenarios (paper B); `{scenario}` is not one"
+                )));
+            };
             print!("{}", neuroctl_sim::design::report(m));
             Ok(0)
         }
-        Command::Run {
-            scenario,
-            controller,
-            set,
-            seed,
-            out,
-            fail_on_fault,
-        } => {
+        Command::Run { scenario, controller, set, seed, out, fail_on_fault } => {
             let ov = parse_overrides(&set)?;
             let mut s = load(&scenario, &ov).map_err(bad_input)?;
             if let Some(seed) = seed {
-                s.sim_mut().seed = seed;
+                s.set_seed(seed);
             }
             let started = std::time::Instant::now();
-            let (result, trace) =
-                neuroctl_sim::run(&s, controller.as_deref()).map_err(bad_input)?;
+            let (result, trace) = neuroctl_sim::run(&s, controller.as_deref()).map_err(bad_input)?;
             let wall = started.elapsed().as_secs_f64();
             write_outputs(&out, &result, &trace).map_err(internal)?;
             print_summary(&result, wall, s.sim().duration_s, &out);
-            Ok(if fail_on_fault && result.status == "fault" {
-                3
-            } else {
-                0
-            })
+            Ok(if fail_on_fault && result.status == "fault" { 3 } else { 0 })
         }
     }
 }
 
 fn parse_overrides(set: &[String]) -> Result<Vec<(String, String)>, Failure> {
-    set.iter()
-        .map(|a| overrides::split(a).map_err(bad_input))
-        .collect()
+    set.iter().map(|a| overrides::split(a).map_err(bad_input)).collect()
 }
 
 fn list() {
@@ -169,25 +153,19 @@ fn list() {
     }
     println!();
     println!("Controllers:");
-    for (sys, label) in [(System::Maglev, "maglev")] {
+    for (sys, label) in [(System::XyTable, "xy-table"), (System::Maglev, "maglev")] {
         for (name, what) in controllers(sys) {
             println!("  {name:<22} [{label}] {what}");
         }
     }
 }
 
-fn write_outputs(
-    dir: &Path,
-    result: &RunResult,
-    trace: &neuroctl_sim::Trace,
-) -> anyhow::Result<()> {
+fn write_outputs(dir: &Path, result: &RunResult, trace: &neuroctl_sim::Trace) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let json = serde_json::to_string_pretty(result).context("serializing result.json")?;
     let trace_path = dir.join("trace.csv");
-    write_atomic(&trace_path, |w| {
-        trace.write_csv(w).map_err(std::io::Error::other)
-    })
-    .with_context(|| format!("cannot write {}", trace_path.display()))?;
+    write_atomic(&trace_path, |w| trace.write_csv(w).map_err(std::io::Error::other))
+        .with_context(|| format!("cannot write {}", trace_path.display()))?;
     let result_path = dir.join("result.json");
     write_atomic(&result_path, |w| {
         w.write_all(json.as_bytes())?;
@@ -202,10 +180,7 @@ fn fmt_opt(v: Option<f64>) -> String {
 }
 
 fn print_summary(r: &RunResult, wall_s: f64, sim_s: f64, out: &Path) {
-    println!(
-        "{} with {} (seed {}): {}",
-        r.scenario, r.controller, r.seed, r.status
-    );
+    println!("{} with {} (seed {}): {}", r.scenario, r.controller, r.seed, r.status);
     if let Some(f) = &r.fault {
         println!("  fault: {f}");
     }
@@ -228,13 +203,8 @@ fn print_summary(r: &RunResult, wall_s: f64, sim_s: f64, out: &Path) {
             f,
             fmt_opt(m["ss_max_sq_err_mm2"].as_f64()),
             m["periods"],
-            m["reason"]
-                .as_str()
-                .unwrap_or(m["status"].as_str().unwrap_or(""))
+            m["reason"].as_str().unwrap_or(m["status"].as_str().unwrap_or(""))
         );
     }
-    println!(
-        "  {sim_s:.1} s simulated in {wall_s:.3} s; wrote {}/result.json and trace.csv",
-        out.display()
-    );
+    println!("  {sim_s:.1} s simulated in {wall_s:.3} s; wrote {}/result.json and trace.csv", out.display());
 }

@@ -6,10 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn neuroctl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_neuroctl"))
-        .args(args)
-        .output()
-        .expect("runs")
+    Command::new(env!("CARGO_BIN_EXE_neuroctl")).args(args).output().expect("runs")
 }
 
 fn stdout(o: &Output) -> String {
@@ -32,12 +29,7 @@ fn read_json(p: &Path) -> serde_json::Value {
 }
 
 /// Shortens a sine run so the debug-build tests stay fast.
-const SHORT_SINE: [&str; 4] = [
-    "--set",
-    "sim.duration_s=4.0",
-    "--set",
-    "metrics.settle_s=1.0",
-];
+const SHORT_SINE: [&str; 4] = ["--set", "sim.duration_s=4.0", "--set", "metrics.settle_s=1.0"];
 
 #[test]
 fn list_names_every_builtin_scenario_and_controller() {
@@ -48,9 +40,15 @@ fn list_names_every_builtin_scenario_and_controller() {
         "maglev-positioning",
         "maglev-sine-1hz",
         "maglev-sine-10hz",
+        "xy-circle",
+        "xy-window",
+        "xy-window-disturbed",
         "rbf-pid",
         "pid",
         "constant",
+        "rrnn-smc",
+        "rnn",
+        "smc-pid",
     ] {
         assert!(text.contains(name), "list lacks {name}:\n{text}");
     }
@@ -69,50 +67,22 @@ fn show_output_runs_as_a_file_with_the_same_result() {
 
     let a = dir.join("a");
     let b = dir.join("b");
-    let mut args = vec![
-        "run",
-        "maglev-sine-10hz",
-        "--controller",
-        "pid",
-        "--out",
-        a.to_str().unwrap(),
-    ];
+    let mut args = vec!["run", "maglev-sine-10hz", "--controller", "pid", "--out", a.to_str().unwrap()];
     args.extend(SHORT_SINE);
     assert!(neuroctl(&args).status.success());
-    let mut args = vec![
-        "run",
-        file.to_str().unwrap(),
-        "--controller",
-        "pid",
-        "--out",
-        b.to_str().unwrap(),
-    ];
+    let mut args = vec!["run", file.to_str().unwrap(), "--controller", "pid", "--out", b.to_str().unwrap()];
     args.extend(SHORT_SINE);
     assert!(neuroctl(&args).status.success());
-    assert_eq!(
-        read_json(&a.join("result.json")),
-        read_json(&b.join("result.json"))
-    );
-    assert_eq!(
-        std::fs::read(a.join("trace.csv")).unwrap(),
-        std::fs::read(b.join("trace.csv")).unwrap()
-    );
+    assert_eq!(read_json(&a.join("result.json")), read_json(&b.join("result.json")));
+    assert_eq!(std::fs::read(a.join("trace.csv")).unwrap(), std::fs::read(b.join("trace.csv")).unwrap());
 }
 
 #[test]
 fn run_writes_result_json_and_trace_csv_as_documented() {
     let dir = tmp("files");
     let out = dir.join("out");
-    let mut args = vec![
-        "run",
-        "maglev-sine-1hz",
-        "--controller",
-        "rbf-pid",
-        "--seed",
-        "7",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let mut args =
+        vec!["run", "maglev-sine-1hz", "--controller", "rbf-pid", "--seed", "7", "--out", out.to_str().unwrap()];
     args.extend(SHORT_SINE);
     let o = neuroctl(&args);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -122,17 +92,7 @@ fn run_writes_result_json_and_trace_csv_as_documented() {
     let keys: Vec<&str> = r.as_object().unwrap().keys().map(String::as_str).collect();
     let mut sorted = keys.clone();
     sorted.sort_unstable();
-    assert_eq!(
-        sorted,
-        [
-            "controller",
-            "fault",
-            "metrics",
-            "scenario",
-            "seed",
-            "status"
-        ]
-    );
+    assert_eq!(sorted, ["controller", "fault", "metrics", "scenario", "seed", "status"]);
     assert_eq!(r["scenario"], "maglev-sine-1hz");
     assert_eq!(r["controller"], "rbf-pid");
     assert_eq!(r["seed"], 7);
@@ -143,17 +103,12 @@ fn run_writes_result_json_and_trace_csv_as_documented() {
 
     let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert_eq!(
-        header,
-        "t_s,ref_gap_mm,gap_mm,gap_filtered_mm,current_a,dac_v,kp,ki,kd,jacobian"
-    );
+    assert_eq!(header, "t_s,ref_gap_mm,gap_mm,gap_filtered_mm,current_a,dac_v,kp,ki,kd,jacobian");
     // 4 s at 1 kHz, plus the header.
     assert_eq!(csv.lines().count(), 4001);
     // No temporary files left behind.
-    let names: Vec<String> = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .collect();
+    let names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
     assert_eq!(names.len(), 2, "{names:?}");
 }
 
@@ -161,21 +116,11 @@ fn run_writes_result_json_and_trace_csv_as_documented() {
 fn positioning_reports_every_level_with_status_and_null_for_failures() {
     let dir = tmp("levels");
     let out = dir.join("out");
-    let o = neuroctl(&[
-        "run",
-        "maglev-positioning",
-        "--controller",
-        "pid",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = neuroctl(&["run", "maglev-positioning", "--controller", "pid", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let r = read_json(&out.join("result.json"));
     let levels = r["metrics"]["levels"].as_array().unwrap();
-    let gaps: Vec<f64> = levels
-        .iter()
-        .map(|l| l["gap_mm"].as_f64().unwrap())
-        .collect();
+    let gaps: Vec<f64> = levels.iter().map(|l| l["gap_mm"].as_f64().unwrap()).collect();
     assert_eq!(gaps, [7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0]);
     for l in levels {
         match l["status"].as_str().unwrap() {
@@ -196,20 +141,14 @@ fn positioning_reports_every_level_with_status_and_null_for_failures() {
 
 /// Asserts a bad-input run exits 2, names `needle`, and writes nothing.
 fn rejects(args: &[&str], needle: &str) {
-    let dir = tmp(&format!(
-        "bad-{}",
-        needle.replace(|c: char| !c.is_alphanumeric(), "")
-    ));
+    let dir = tmp(&format!("bad-{}", needle.replace(|c: char| !c.is_alphanumeric(), "")));
     let out = dir.join("out");
     let mut full: Vec<&str> = args.to_vec();
     full.extend(["--out", out.to_str().unwrap()]);
     let o = neuroctl(&full);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "args {args:?}: {err}");
-    assert!(
-        err.contains(needle),
-        "args {args:?}: message lacks `{needle}`: {err}"
-    );
+    assert!(err.contains(needle), "args {args:?}: message lacks `{needle}`: {err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists(), "output written for bad input {args:?}");
 }
@@ -222,53 +161,19 @@ fn unknown_scenario_is_rejected() {
 #[test]
 fn unknown_controller_is_rejected_with_the_available_ones() {
     rejects(&["run", "maglev-sine-1hz", "--controller", "lqr"], "lqr");
-    rejects(
-        &["run", "maglev-sine-1hz", "--controller", "lqr"],
-        "rbf-pid",
-    );
+    rejects(&["run", "maglev-sine-1hz", "--controller", "lqr"], "rbf-pid");
 }
 
 #[test]
 fn bad_set_keys_and_values_are_rejected() {
     rejects(&["run", "maglev-sine-1hz", "--set", "plant.mass=1"], "mass");
-    rejects(
-        &["run", "maglev-sine-1hz", "--set", "plant.mass_kg=heavy"],
-        "plant.mass_kg",
-    );
-    rejects(
-        &["run", "maglev-sine-1hz", "--set", "plant.mass_kg=nan"],
-        "plant.mass_kg",
-    );
-    rejects(
-        &["run", "maglev-sine-1hz", "--set", "plant.mass_kg=-0.75"],
-        "plant.mass_kg",
-    );
-    rejects(
-        &["run", "maglev-sine-1hz", "--set", "sim.dt_s=0"],
-        "sim.dt_s",
-    );
-    rejects(
-        &["run", "maglev-sine-1hz", "--set", "sim.duration_s=0.0001"],
-        "sim.duration_s",
-    );
-    rejects(
-        &[
-            "run",
-            "maglev-sine-1hz",
-            "--set",
-            "reference.sine.offset_mm=9",
-        ],
-        "reference.sine.offset_mm",
-    );
-    rejects(
-        &[
-            "run",
-            "maglev-sine-1hz",
-            "--set",
-            "controller.output_filter_hz=600",
-        ],
-        "controller.output_filter_hz",
-    );
+    rejects(&["run", "maglev-sine-1hz", "--set", "plant.mass_kg=heavy"], "plant.mass_kg");
+    rejects(&["run", "maglev-sine-1hz", "--set", "plant.mass_kg=nan"], "plant.mass_kg");
+    rejects(&["run", "maglev-sine-1hz", "--set", "plant.mass_kg=-0.75"], "plant.mass_kg");
+    rejects(&["run", "maglev-sine-1hz", "--set", "sim.dt_s=0"], "sim.dt_s");
+    rejects(&["run", "maglev-sine-1hz", "--set", "sim.duration_s=0.0001"], "sim.duration_s");
+    rejects(&["run", "maglev-sine-1hz", "--set", "reference.sine.offset_mm=9"], "reference.sine.offset_mm");
+    rejects(&["run", "maglev-sine-1hz", "--set", "controller.output_filter_hz=600"], "controller.output_filter_hz");
     rejects(&["run", "maglev-sine-1hz", "--set", "novalue"], "KEY=VALUE");
 }
 
@@ -276,8 +181,16 @@ fn bad_set_keys_and_values_are_rejected() {
 fn invalid_files_are_rejected_with_the_file_and_the_key() {
     let dir = tmp("files-bad");
     let cases: [(&str, &[u8], &str); 5] = [
-        ("unknown.toml", b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim]\nfoo = 1\n[reference.sine]\n", "foo"),
-        ("wrongtype.toml", b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim]\nn_sub = 'four'\n[reference.sine]\n", "n_sub"),
+        (
+            "unknown.toml",
+            b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim]\nfoo = 1\n[reference.sine]\n",
+            "foo",
+        ),
+        (
+            "wrongtype.toml",
+            b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim]\nn_sub = 'four'\n[reference.sine]\n",
+            "n_sub",
+        ),
         ("truncated.toml", b"[meta]\nname='x'\nsystem='maglev'\ncontroller='pid'\n[sim\n", "line"),
         ("empty.toml", b"", "meta"),
         ("binary.toml", b"\xff\xfe\x00garbage", "UTF-8"),
@@ -295,4 +208,48 @@ fn show_rejects_bad_input_too() {
     let o = neuroctl(&["show", "maglev-sine-1hz", "--set", "sensor.adc_bits=0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("sensor.adc_bits"));
+}
+
+#[test]
+fn xy_scenarios_run_with_every_paper_a_controller() {
+    let dir = tmp("xy");
+    for scenario in ["xy-circle", "xy-window", "xy-window-disturbed"] {
+        for controller in ["rrnn-smc", "rnn", "smc-pid"] {
+            let out = dir.join(format!("{scenario}-{controller}"));
+            let o = neuroctl(&[
+                "run",
+                scenario,
+                "--controller",
+                controller,
+                "--set",
+                "sim.duration_s=1.0",
+                "--out",
+                out.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{scenario}/{controller}: {}", stderr(&o));
+            let r = read_json(&out.join("result.json"));
+            assert_eq!(r["status"], "ok");
+            for key in ["mean_um", "std_um", "max_um", "rms_x_um", "rms_y_um"] {
+                assert!(r["metrics"][key].as_f64().unwrap() >= 0.0, "{scenario}/{controller}: {key}");
+            }
+            assert_eq!(r["metrics"]["rate_set"], "paper");
+        }
+    }
+    let csv = std::fs::read_to_string(dir.join("xy-circle-rrnn-smc/trace.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "t_s,x_ref_um,x_um,y_ref_um,y_um,contour_err_um,x_u_a,y_u_a,x_s_rad_s,y_s_rad_s,x_h_hat_a,y_h_hat_a,x_phi_norm_a,y_phi_norm_a"
+    );
+}
+
+#[test]
+fn axis_inertia_is_a_scenario_key_and_contours_must_fit_the_travel() {
+    let o = neuroctl(&["show", "xy-window", "--set", "plant.x.inertia_kg_m2=0.0087"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("inertia_kg_m2 = 0.0087"), "{text}");
+    // y keeps its own defaults when only x is given.
+    assert!(text.contains("inertia_kg_m2 = 0.00279"), "{text}");
+    rejects(&["run", "xy-circle", "--set", "reference.circle.radius_mm=80"], "travel");
+    rejects(&["run", "xy-circle", "--controller", "pid"], "rrnn-smc");
 }

@@ -48,12 +48,7 @@ impl core::fmt::Display for ParamError {
 }
 
 /// Checks that `v` is finite and inside `[lo, hi]`.
-pub(crate) fn check_range<R: Real>(
-    name: &'static str,
-    v: R,
-    lo: R,
-    hi: R,
-) -> Result<(), ParamError> {
+pub(crate) fn check_range<R: Real>(name: &'static str, v: R, lo: R, hi: R) -> Result<(), ParamError> {
     if !v.is_finite() {
         return Err(ParamError::NotFinite(name));
     }
@@ -99,12 +94,7 @@ impl<R: Real> LowPass<R> {
     /// A filter at rest at 0. Call `validate` on the parameters first.
     pub fn new(p: &LowPassParams<R>) -> Self {
         let pt = p.pt();
-        Self {
-            b: pt / (pt + R::TWO),
-            a: (pt - R::TWO) / (pt + R::TWO),
-            s_prev: R::ZERO,
-            r_prev: R::ZERO,
-        }
+        Self { b: pt / (pt + R::TWO), a: (pt - R::TWO) / (pt + R::TWO), s_prev: R::ZERO, r_prev: R::ZERO }
     }
 
     /// Resets to the steady state at input = output = `value`.
@@ -161,11 +151,7 @@ mod tests {
     }
 
     fn params(prewarp: bool) -> LowPassParams<f64> {
-        LowPassParams {
-            cutoff_hz: 200.0,
-            dt_s: 1e-4,
-            prewarp,
-        }
+        LowPassParams { cutoff_hz: 200.0, dt_s: 1e-4, prewarp }
     }
 
     #[test]
@@ -183,21 +169,14 @@ mod tests {
     #[test]
     fn prewarped_low_pass_is_minus_3db_at_the_cutoff() {
         let g = measured_gain(&params(true), 200.0);
-        assert!(
-            (g - core::f64::consts::FRAC_1_SQRT_2).abs() < GAIN_TOLERANCE,
-            "gain {g}"
-        );
+        assert!((g - core::f64::consts::FRAC_1_SQRT_2).abs() < GAIN_TOLERANCE, "gain {g}");
     }
 
     #[test]
     fn paper_low_pass_gain_at_cutoff_follows_the_bilinear_warping() {
         // Eq. (39): the digital frequency ω appears to the analog prototype as
         // (2/T) tan(ωT/2), so |L| = pT / sqrt(pT² + (2 tan(ωT/2))²).
-        let p = LowPassParams {
-            cutoff_hz: 200.0,
-            dt_s: 1e-3,
-            prewarp: false,
-        };
+        let p = LowPassParams { cutoff_hz: 200.0, dt_s: 1e-3, prewarp: false };
         let pt = p.pt();
         let w = 2.0 * core::f64::consts::PI * 200.0;
         let tw = 2.0 * (w * p.dt_s / 2.0).tan();

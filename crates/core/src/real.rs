@@ -145,28 +145,8 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(
-    f64,
-    libm::exp,
-    libm::sqrt,
-    libm::tanh,
-    libm::tan,
-    libm::sin,
-    libm::cos,
-    libm::fabs,
-    libm::round
-);
-impl_real!(
-    f32,
-    libm::expf,
-    libm::sqrtf,
-    libm::tanhf,
-    libm::tanf,
-    libm::sinf,
-    libm::cosf,
-    libm::fabsf,
-    libm::roundf
-);
+impl_real!(f64, libm::exp, libm::sqrt, libm::tanh, libm::tan, libm::sin, libm::cos, libm::fabs, libm::round);
+impl_real!(f32, libm::expf, libm::sqrtf, libm::tanhf, libm::tanf, libm::sinf, libm::cosf, libm::fabsf, libm::roundf);
 
 /// True when every element of the slice is finite.
 #[inline]

@@ -129,17 +129,8 @@ impl<R: Real> Window<R> {
         // Arcs turn clockwise: φ decreases by π/2 in 0.5t.
         let rate = -pi / t;
         let two = R::TWO;
-        let segs: [(R, u8); 9] = [
-            (t, 0),
-            (half, 1),
-            (two * t, 2),
-            (half, 3),
-            (two * t, 4),
-            (half, 5),
-            (two * t, 6),
-            (half, 7),
-            (t, 8),
-        ];
+        let segs: [(R, u8); 9] =
+            [(t, 0), (half, 1), (two * t, 2), (half, 3), (two * t, 4), (half, 5), (two * t, 6), (half, 7), (t, 8)];
         let mut start = R::ZERO;
         for (dur, id) in segs {
             if tau <= start + dur || id == 8 {

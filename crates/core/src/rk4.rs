@@ -35,13 +35,7 @@ impl<R: Real, const N: usize> Default for Rk4<R, N> {
 impl<R: Real, const N: usize> Rk4<R, N> {
     /// A new integrator with zeroed scratch.
     pub fn new() -> Self {
-        Self {
-            k1: [R::ZERO; N],
-            k2: [R::ZERO; N],
-            k3: [R::ZERO; N],
-            k4: [R::ZERO; N],
-            tmp: [R::ZERO; N],
-        }
+        Self { k1: [R::ZERO; N], k2: [R::ZERO; N], k3: [R::ZERO; N], k4: [R::ZERO; N], tmp: [R::ZERO; N] }
     }
 
     /// One RK4 step of size `h` from time `t`, in place, then `constrain`.
@@ -61,13 +55,7 @@ impl<R: Real, const N: usize> Rk4<R, N> {
         }
         plant.derivative(t + h, &self.tmp, u, &mut self.k4);
         let sixth = h / R::from_f64(6.0);
-        for ((((xi, a), b), c), d) in x
-            .iter_mut()
-            .zip(&self.k1)
-            .zip(&self.k2)
-            .zip(&self.k3)
-            .zip(&self.k4)
-        {
+        for ((((xi, a), b), c), d) in x.iter_mut().zip(&self.k1).zip(&self.k2).zip(&self.k3).zip(&self.k4) {
             *xi += sixth * (*a + R::TWO * (*b + *c) + *d);
         }
         plant.constrain(x);
@@ -75,15 +63,7 @@ impl<R: Real, const N: usize> Rk4<R, N> {
 
     /// Integrates over one control sample `[t, t + dt]` with `n_sub` equal
     /// sub-steps and the input held (zero-order hold).
-    pub fn advance<P: Plant<R, N>>(
-        &mut self,
-        plant: &P,
-        t: R,
-        x: &mut [R; N],
-        u: &P::Input,
-        dt: R,
-        n_sub: u32,
-    ) {
+    pub fn advance<P: Plant<R, N>>(&mut self, plant: &P, t: R, x: &mut [R; N], u: &P::Input, dt: R, n_sub: u32) {
         let n = n_sub.max(1);
         let h = dt / R::from_f64(f64::from(n));
         for i in 0..n {
@@ -120,10 +100,7 @@ mod tests {
 
     /// Max error over [0, 2 s] with `steps_per_tenth` RK4 steps every 0.1 s.
     fn error_at(steps_per_tenth: u32) -> f64 {
-        let o = Oscillator {
-            omega: 3.0,
-            zeta: 0.1,
-        };
+        let o = Oscillator { omega: 3.0, zeta: 0.1 };
         let mut rk = Rk4::<f64, 2>::new();
         let mut x = [1.0, 0.0];
         let mut worst: f64 = 0.0;

@@ -2,18 +2,12 @@
 
 /// `(name, TOML text)` of every built-in scenario.
 pub const BUILTIN: &[(&str, &str)] = &[
-    (
-        "maglev-positioning",
-        include_str!("../../../scenarios/maglev-positioning.toml"),
-    ),
-    (
-        "maglev-sine-1hz",
-        include_str!("../../../scenarios/maglev-sine-1hz.toml"),
-    ),
-    (
-        "maglev-sine-10hz",
-        include_str!("../../../scenarios/maglev-sine-10hz.toml"),
-    ),
+    ("xy-circle", include_str!("../../../scenarios/xy-circle.toml")),
+    ("xy-window", include_str!("../../../scenarios/xy-window.toml")),
+    ("xy-window-disturbed", include_str!("../../../scenarios/xy-window-disturbed.toml")),
+    ("maglev-positioning", include_str!("../../../scenarios/maglev-positioning.toml")),
+    ("maglev-sine-1hz", include_str!("../../../scenarios/maglev-sine-1hz.toml")),
+    ("maglev-sine-10hz", include_str!("../../../scenarios/maglev-sine-10hz.toml")),
 ];
 
 /// The TOML text of a built-in scenario.

@@ -69,10 +69,7 @@ struct Mat {
 
 impl Mat {
     fn zeros(n: usize) -> Self {
-        Self {
-            n,
-            a: vec![0.0; n * n],
-        }
+        Self { n, a: vec![0.0; n * n] }
     }
     fn eye(n: usize) -> Self {
         let mut m = Self::zeros(n);
@@ -106,18 +103,12 @@ impl Mat {
         self.a.iter_mut().for_each(|v| *v *= s);
     }
     fn norm1(&self) -> f64 {
-        (0..self.n)
-            .map(|j| (0..self.n).map(|i| self.at(i, j).abs()).sum::<f64>())
-            .fold(0.0, f64::max)
+        (0..self.n).map(|j| (0..self.n).map(|i| self.at(i, j).abs()).sum::<f64>()).fold(0.0, f64::max)
     }
     /// e^M by scaling and squaring with a degree-16 Taylor series.
     fn expm(&self) -> Mat {
         let norm = self.norm1();
-        let s = if norm > 0.5 {
-            (norm / 0.5).log2().ceil() as i32
-        } else {
-            0
-        };
+        let s = if norm > 0.5 { (norm / 0.5).log2().ceil() as i32 } else { 0 };
         let mut a = self.clone();
         a.scale(0.5f64.powi(s));
         let mut e = Mat::eye(self.n);
@@ -221,24 +212,11 @@ pub fn loop_spectral_radius(m: &LoopModel, gains: &PidGains<f64>, y0_mm: f64) ->
         r
     };
     let ym = lin(&[(1000.0, unit(0))]);
-    let yf = lin(&[
-        (py / (py + 2.0), ym),
-        (py / (py + 2.0), unit(4)),
-        (-(py - 2.0) / (py + 2.0), unit(3)),
-    ]);
+    let yf = lin(&[(py / (py + 2.0), ym), (py / (py + 2.0), unit(4)), (-(py - 2.0) / (py + 2.0), unit(3))]);
     let e_k = lin(&[(-1.0, yf)]);
     let g = gains;
-    let u = lin(&[
-        (1.0, unit(7)),
-        (g.kp + g.ki + g.kd, e_k),
-        (-(g.kp + 2.0 * g.kd), unit(5)),
-        (g.kd, unit(6)),
-    ]);
-    let uf = lin(&[
-        (pu / (pu + 2.0), u),
-        (pu / (pu + 2.0), unit(7)),
-        (-(pu - 2.0) / (pu + 2.0), unit(8)),
-    ]);
+    let u = lin(&[(1.0, unit(7)), (g.kp + g.ki + g.kd, e_k), (-(g.kp + 2.0 * g.kd), unit(5)), (g.kd, unit(6))]);
+    let uf = lin(&[(pu / (pu + 2.0), u), (pu / (pu + 2.0), unit(7)), (-(pu - 2.0) / (pu + 2.0), unit(8))]);
     let i_cmd = lin(&[(-m.amp_gain_a_per_v, uf)]);
     let mut f = Mat::zeros(N);
     for i in 0..3 {
@@ -270,14 +248,7 @@ pub fn pole_placement(m: &LoopModel, y0_mm: f64, ratio: f64) -> (PidGains<f64>, 
     let kd_c = 3.0 * p / k;
     let kp_c = (3.0 * p * p + a2) / k;
     let ki_c = p * p * p / k;
-    (
-        PidGains {
-            kp: kp_c,
-            ki: ki_c * m.dt_s,
-            kd: kd_c / m.dt_s,
-        },
-        p,
-    )
+    (PidGains { kp: kp_c, ki: ki_c * m.dt_s, kd: kd_c / m.dt_s }, p)
 }
 
 /// The documented design (module docs): scan `ratio` ∈ [0.5, 3] in steps of
@@ -290,12 +261,7 @@ pub fn design_pid(m: &LoopModel, y0_mm: f64) -> PidDesign {
         let (gains, p) = pole_placement(m, y0_mm, ratio);
         let rho = loop_spectral_radius(m, &gains, y0_mm);
         if best.is_none_or(|b| rho < b.spectral_radius) {
-            best = Some(PidDesign {
-                gains,
-                pole_ratio: ratio,
-                pole_rad_s: p,
-                spectral_radius: rho,
-            });
+            best = Some(PidDesign { gains, pole_ratio: ratio, pole_rad_s: p, spectral_radius: rho });
         }
     }
     best.expect("the scan is not empty")
@@ -323,10 +289,7 @@ pub fn report(s: &crate::scenario::MaglevScenario) -> String {
     let d = design_pid(&m, y0);
     let a = (linearize(&m.plant, y0 * 1e-3).0)[1][0].sqrt();
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "Pole-placement design at {y0} mm (SPEC §3.3, crates/sim/src/design.rs):"
-    );
+    let _ = writeln!(out, "Pole-placement design at {y0} mm (SPEC §3.3, crates/sim/src/design.rs):");
     let _ = writeln!(out, "  open-loop unstable pole a = {a:.1} rad/s");
     let _ = writeln!(
         out,
@@ -334,11 +297,7 @@ pub fn report(s: &crate::scenario::MaglevScenario) -> String {
         d.pole_ratio, d.pole_rad_s, d.gains.kp, d.gains.ki, d.gains.kd, d.spectral_radius
     );
     let g = &s.controller.gains;
-    let gains = PidGains {
-        kp: g.kp,
-        ki: g.ki,
-        kd: g.kd,
-    };
+    let gains = PidGains { kp: g.kp, ki: g.ki, kd: g.kd };
     let _ = writeln!(
         out,
         "Scenario gains kp = {:.4}, ki = {:.5}, kd = {:.3}; sampled-loop spectral radius:",
@@ -375,10 +334,7 @@ mod tests {
             let (a, _) = linearize(&MaglevParams::default(), mm * 1e-3);
             let pole = a[1][0].sqrt();
             let expected = (2.0 * 9.81 / (mm * 1e-3)).sqrt();
-            assert!(
-                (pole / expected - 1.0).abs() < POLE_TOLERANCE,
-                "{pole} vs {expected}"
-            );
+            assert!((pole / expected - 1.0).abs() < POLE_TOLERANCE, "{pole} vs {expected}");
         }
     }
 
@@ -386,10 +342,7 @@ mod tests {
     fn spectral_radius_is_exact_on_known_matrices() {
         let mut m = Mat::zeros(2);
         // Rotation by 30° scaled by 0.9: eigenvalues 0.9 e^{±jπ/6}.
-        let (c, s) = (
-            0.9 * (std::f64::consts::PI / 6.0).cos(),
-            0.9 * (std::f64::consts::PI / 6.0).sin(),
-        );
+        let (c, s) = (0.9 * (std::f64::consts::PI / 6.0).cos(), 0.9 * (std::f64::consts::PI / 6.0).sin());
         m.a = vec![c, -s, s, c];
         assert!((m.spectral_radius() - 0.9).abs() < 1e-9);
         // A Jordan block: radius 0.5 despite the off-diagonal growth.

@@ -16,20 +16,12 @@ pub struct Invalid {
 impl Invalid {
     /// A numeric value that broke `rule`.
     pub fn new(key: &str, value: f64, rule: &str) -> Self {
-        Self {
-            key: key.into(),
-            value: format!("{value}"),
-            rule: rule.into(),
-        }
+        Self { key: key.into(), value: format!("{value}"), rule: rule.into() }
     }
 
     /// A value given as text that broke `rule`.
     pub fn text(key: &str, value: &str, rule: &str) -> Self {
-        Self {
-            key: key.into(),
-            value: value.into(),
-            rule: rule.into(),
-        }
+        Self { key: key.into(), value: value.into(), rule: rule.into() }
     }
 }
 
@@ -121,11 +113,7 @@ pub mod check {
         if (lo..=hi).contains(&v) {
             Ok(())
         } else {
-            Err(Invalid::text(
-                key,
-                &v.to_string(),
-                &format!("must be in [{lo}, {hi}]"),
-            ))
+            Err(Invalid::text(key, &v.to_string(), &format!("must be in [{lo}, {hi}]")))
         }
     }
 
@@ -135,11 +123,7 @@ pub mod check {
         if v > other {
             Ok(())
         } else {
-            Err(Invalid::new(
-                key,
-                v,
-                &format!("must be > `{other_key}` ({other})"),
-            ))
+            Err(Invalid::new(key, v, &format!("must be > `{other_key}` ({other})")))
         }
     }
 }

@@ -7,6 +7,7 @@
 //!
 //! - [`scenario`]: the TOML schema, strict parsing, validation, `show`.
 //! - [`maglev`]: paper B's loop. [`metrics`]: SPEC §3.4.
+//! - [`xy`]: paper A's loop and metrics (SPEC §2.5); [`xy_scenario`] its schema.
 //! - [`design`]: the documented design of the PID baseline (SPEC §3.3).
 //! - [`run`]: scenario + controller → `result.json` + trace.
 #![deny(missing_docs)]
@@ -24,6 +25,8 @@ pub mod rng;
 pub mod run;
 pub mod scenario;
 pub mod trace;
+pub mod xy;
+pub mod xy_scenario;
 
 pub use error::ScenarioError;
 pub use run::{run, RunResult};
@@ -39,16 +42,10 @@ pub fn load(spec: &str, overrides: &[(String, String)]) -> Result<Scenario, Scen
     if !path.exists() {
         return Err(ScenarioError::Unknown(spec.into()));
     }
-    let bytes = std::fs::read(path).map_err(|e| ScenarioError::Io {
-        origin: spec.into(),
-        message: e.to_string(),
-    })?;
+    let bytes = std::fs::read(path).map_err(|e| ScenarioError::Io { origin: spec.into(), message: e.to_string() })?;
     let text = String::from_utf8(bytes).map_err(|e| ScenarioError::Toml {
         origin: spec.into(),
-        message: format!(
-            "not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ),
+        message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
     })?;
     Scenario::parse(spec, &text, overrides)
 }

@@ -55,9 +55,7 @@ impl MaglevController {
         match name {
             "rbf-pid" => Some(Self::Pid(Box::new(MaglevPid::new(s.pid_params(true))))),
             "pid" => Some(Self::Pid(Box::new(MaglevPid::new(s.pid_params(false))))),
-            "constant" => Some(Self::Constant(Constant::new(ConstantParams {
-                dac_v: s.controller.constant.dac_v,
-            }))),
+            "constant" => Some(Self::Constant(Constant::new(ConstantParams { dac_v: s.controller.constant.dac_v }))),
             _ => None,
         }
     }
@@ -86,7 +84,7 @@ impl Reference {
 
 /// Number of samples of a run.
 pub fn samples(s: &MaglevScenario) -> usize {
-    (s.sim.duration_s / s.sim.dt_s).round() as usize
+    s.sim.samples()
 }
 
 /// Runs the scenario with `controller` and returns its trace.
@@ -98,68 +96,32 @@ pub fn simulate(s: &MaglevScenario, mut controller: MaglevController) -> Trace {
     };
     let dt = s.sim.dt_s;
     let n = samples(s);
-    let mut x = [
-        s.plant.initial_gap_mm * 1e-3,
-        0.0,
-        s.plant.initial_current_a.unwrap_or(0.0),
-    ];
+    let mut x = [s.plant.initial_gap_mm * 1e-3, 0.0, s.plant.initial_current_a.unwrap_or(0.0)];
     let mut rk = Rk4::<f64, 3>::new();
     let mut rng = Rng::new(s.sim.seed);
     let (se, act) = (&s.sensor, &s.actuator);
     let mut trace = Trace::new(&COLUMNS);
+    // With the computation delay, the command written at t_k acts from t_{k+1}.
+    let mut pending_dac = quantize(s.controller.bias_v, act.dac_min_v, act.dac_max_v, act.dac_bits);
     trace.reserve(n);
     for k in 0..n {
         let t = k as f64 * dt;
         let gap_mm = x[GAP] * 1e3;
-        let noise = if se.noise_v_rms > 0.0 {
-            se.noise_v_rms * rng.normal()
-        } else {
-            0.0
-        };
-        let v_adc = quantize(
-            volts_from_gap_mm(gap_mm) + noise,
-            se.adc_min_v,
-            se.adc_max_v,
-            se.adc_bits,
-        );
+        let noise = if se.noise_v_rms > 0.0 { se.noise_v_rms * rng.normal() } else { 0.0 };
+        let v_adc = quantize(volts_from_gap_mm(gap_mm) + noise, se.adc_min_v, se.adc_max_v, se.adc_bits);
         let r = reference.at(t);
         let (u, d) = controller.update(r, v_adc);
         if !u.is_finite() {
-            trace.status = Status::Fault {
-                reason: "non-finite controller output".into(),
-                t_s: t,
-                sample: k,
-            };
+            trace.status = Status::Fault { reason: "non-finite controller output".into(), t_s: t, sample: k };
             break;
         }
-        let dac = quantize(
-            u.clamp(act.dac_min_v, act.dac_max_v),
-            act.dac_min_v,
-            act.dac_max_v,
-            act.dac_bits,
-        );
-        let i_cmd = (act.amp_gain_a_per_v * dac).clamp(0.0, act.current_max_a);
-        trace.push(
-            t,
-            &[
-                r,
-                gap_mm,
-                d.gap_filtered_mm,
-                x[CURRENT],
-                dac,
-                d.gains.kp,
-                d.gains.ki,
-                d.gains.kd,
-                d.jacobian,
-            ],
-        );
+        let dac = quantize(u.clamp(act.dac_min_v, act.dac_max_v), act.dac_min_v, act.dac_max_v, act.dac_bits);
+        let applied = if s.sim.computation_delay { std::mem::replace(&mut pending_dac, dac) } else { dac };
+        let i_cmd = (act.amp_gain_a_per_v * applied).clamp(0.0, act.current_max_a);
+        trace.push(t, &[r, gap_mm, d.gap_filtered_mm, x[CURRENT], dac, d.gains.kp, d.gains.ki, d.gains.kd, d.jacobian]);
         rk.advance(&plant, t, &mut x, &i_cmd, dt, s.sim.n_sub);
         if !all_finite(&x) {
-            trace.status = Status::Fault {
-                reason: "non-finite plant state".into(),
-                t_s: t + dt,
-                sample: k + 1,
-            };
+            trace.status = Status::Fault { reason: "non-finite plant state".into(), t_s: t + dt, sample: k + 1 };
             break;
         }
     }
@@ -178,20 +140,17 @@ mod tests {
         );
         match Scenario::parse("test", &text, &[]).unwrap() {
             Scenario::Maglev(s) => s,
+            Scenario::XyTable(_) => unreachable!("a maglev scenario"),
         }
     }
 
     #[test]
-    fn constant_at_equilibrium_voltage_holds_the_ball_briefly_then_it_diverges() {
-        // Open loop at the equilibrium current is an unstable equilibrium:
-        // noise-free, it stays; with sensor noise irrelevant (open loop) but a
-        // 1 µm offset it leaves exponentially.
+    fn constant_equilibrium_voltage_cannot_hold_a_displaced_ball() {
+        // Open loop at the equilibrium current is an unstable equilibrium: a
+        // ball 1 µm below it has less force than weight and falls to the floor.
         let mut s = sine_scenario("");
         s.sensor.noise_v_rms = 0.0;
-        s.reference = MaglevReference::Sine(SineConfig {
-            amplitude_mm: 0.0,
-            ..Default::default()
-        });
+        s.reference = MaglevReference::Sine(SineConfig { amplitude_mm: 0.0, ..Default::default() });
         s.plant.initial_gap_mm = 4.001;
         let i0 = Maglev::new(s.plant.params()).equilibrium_current(4e-3);
         s.plant.initial_current_a = Some(i0);
@@ -213,12 +172,7 @@ mod tests {
         assert_eq!(tr.signals.len(), COLUMNS.len() + 1);
         let gap = tr.get("gap").unwrap();
         let r = tr.get("ref_gap").unwrap();
-        let worst = gap
-            .iter()
-            .zip(r)
-            .skip(1000)
-            .map(|(g, r)| (g - r).abs())
-            .fold(0.0, f64::max);
+        let worst = gap.iter().zip(r).skip(1000).map(|(g, r)| (g - r).abs()).fold(0.0, f64::max);
         assert!(worst < 0.1, "worst tracking error {worst} mm");
     }
 

@@ -55,10 +55,7 @@ pub enum MaglevMetrics {
 /// Judges the window `[t0, t1]` of a trace: the max squared error or why it failed.
 fn window(trace: &Trace, s: &MaglevScenario, t0: f64, t1: f64) -> Result<f64, String> {
     if let Status::Fault { .. } = trace.status {
-        return Err(format!(
-            "run faulted: {}",
-            trace.status.fault_message().unwrap_or_default()
-        ));
+        return Err(format!("run faulted: {}", trace.status.fault_message().unwrap_or_default()));
     }
     let (t, r, y) = (trace.time(), trace.get("ref_gap"), trace.get("gap"));
     let (Some(r), Some(y)) = (r, y) else {
@@ -83,12 +80,7 @@ fn window(trace: &Trace, s: &MaglevScenario, t0: f64, t1: f64) -> Result<f64, St
         }
         let e = r[k] - y[k];
         if e.abs() > m.fail_bound_mm {
-            return Err(format!(
-                "|r − y| = {:.3} mm > {} mm at t = {:.3} s",
-                e.abs(),
-                m.fail_bound_mm,
-                t[k]
-            ));
+            return Err(format!("|r − y| = {:.3} mm > {} mm at t = {:.3} s", e.abs(), m.fail_bound_mm, t[k]));
         }
         worst = worst.max(e * e);
     }
@@ -108,12 +100,9 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace) -> MaglevMetrics {
                 .map(|h| {
                     let res = window(trace, s, h.end_s - s.metrics.settle_window_s, h.end_s);
                     match res {
-                        Ok(v) => LevelMetric {
-                            gap_mm: h.level_mm,
-                            status: "ok",
-                            reason: None,
-                            ss_max_sq_err_mm2: Some(v),
-                        },
+                        Ok(v) => {
+                            LevelMetric { gap_mm: h.level_mm, status: "ok", reason: None, ss_max_sq_err_mm2: Some(v) }
+                        }
                         Err(why) => LevelMetric {
                             gap_mm: h.level_mm,
                             status: "failed",
@@ -134,13 +123,7 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace) -> MaglevMetrics {
                 Ok(v) => ("ok", None, Some(v)),
                 Err(why) => ("failed", Some(why), None),
             };
-            MaglevMetrics::Sine {
-                freq_hz: c.freq_hz,
-                status,
-                reason,
-                ss_max_sq_err_mm2: value,
-                periods,
-            }
+            MaglevMetrics::Sine { freq_hz: c.freq_hz, status, reason, ss_max_sq_err_mm2: value, periods }
         }
     }
 }

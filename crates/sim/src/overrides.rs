@@ -21,28 +21,21 @@ pub fn split(arg: &str) -> Result<(String, String), ScenarioError> {
 /// Parses a value as TOML, or as a bare string.
 pub fn parse_value(v: &str) -> toml::Value {
     match format!("v = {v}").parse::<toml::Table>() {
-        Ok(mut t) => t
-            .remove("v")
-            .unwrap_or_else(|| toml::Value::String(v.into())),
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(v.into())),
         Err(_) => toml::Value::String(v.into()),
     }
 }
 
 /// Sets the dotted `key` in `table`, creating intermediate tables.
 pub fn apply(table: &mut toml::Table, key: &str, value: &str) -> Result<(), ScenarioError> {
-    let err = |reason: &str| ScenarioError::Override {
-        key: key.into(),
-        reason: reason.into(),
-    };
+    let err = |reason: &str| ScenarioError::Override { key: key.into(), reason: reason.into() };
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(err("empty key segment"));
     }
     let mut cur = table;
     for p in &parts[..parts.len() - 1] {
-        let entry = cur
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         cur = match entry {
             toml::Value::Table(t) => t,
             _ => return Err(err(&format!("`{p}` is a value, not a table"))),

@@ -63,11 +63,7 @@ pub fn positioning(c: &PositioningConfig) -> (PiecewiseLinear, Vec<Hold>) {
         let start = t;
         t += c.hold_s;
         knots.push((t, level));
-        holds.push(Hold {
-            level_mm: level,
-            start_s: start,
-            end_s: t,
-        });
+        holds.push(Hold { level_mm: level, start_s: start, end_s: t });
     }
     t += c.descent_s;
     knots.push((t, c.start_mm));
@@ -79,8 +75,7 @@ pub fn sine(c: &SineConfig, t: f64) -> f64 {
     if t < c.lead_s {
         c.offset_mm
     } else {
-        c.offset_mm
-            + c.amplitude_mm * libm::sin(2.0 * std::f64::consts::PI * c.freq_hz * (t - c.lead_s))
+        c.offset_mm + c.amplitude_mm * libm::sin(2.0 * std::f64::consts::PI * c.freq_hz * (t - c.lead_s))
     }
 }
 
@@ -103,10 +98,7 @@ mod tests {
         // Mid-ramp is halfway between levels.
         let h0 = holds[0];
         let h1 = holds[1];
-        approx::assert_relative_eq!(
-            r.at(h0.end_s + 0.5 * c.ramp_s),
-            0.5 * (h0.level_mm + h1.level_mm)
-        );
+        approx::assert_relative_eq!(r.at(h0.end_s + 0.5 * c.ramp_s), 0.5 * (h0.level_mm + h1.level_mm));
     }
 
     #[test]
@@ -119,10 +111,7 @@ mod tests {
         let mut prev = r.at(0.0);
         for k in 1..40_000 {
             let v = r.at(k as f64 * dt);
-            assert!(
-                (v - prev).abs() <= max_slope * dt * (1.0 + 1e-9),
-                "jump at {k}"
-            );
+            assert!((v - prev).abs() <= max_slope * dt * (1.0 + 1e-9), "jump at {k}");
             prev = v;
         }
     }
@@ -131,15 +120,7 @@ mod tests {
     fn sine_starts_after_the_lead_with_the_given_amplitude() {
         let c = SineConfig::default();
         assert_eq!(sine(&c, 0.5), 4.0);
-        approx::assert_relative_eq!(
-            sine(&c, c.lead_s + 0.25 / c.freq_hz),
-            4.05,
-            max_relative = 1e-12
-        );
-        approx::assert_relative_eq!(
-            sine(&c, c.lead_s + 0.75 / c.freq_hz),
-            3.95,
-            max_relative = 1e-12
-        );
+        approx::assert_relative_eq!(sine(&c, c.lead_s + 0.25 / c.freq_hz), 4.05, max_relative = 1e-12);
+        approx::assert_relative_eq!(sine(&c, c.lead_s + 0.75 / c.freq_hz), 3.95, max_relative = 1e-12);
     }
 }

@@ -22,12 +22,7 @@ impl Rng {
     /// A generator seeded from `seed` (SplitMix64 expansion).
     pub fn new(seed: u64) -> Self {
         let mut st = seed;
-        let s = [
-            splitmix64(&mut st),
-            splitmix64(&mut st),
-            splitmix64(&mut st),
-            splitmix64(&mut st),
-        ];
+        let s = [splitmix64(&mut st), splitmix64(&mut st), splitmix64(&mut st), splitmix64(&mut st)];
         Self { s, spare: None }
     }
 
@@ -89,10 +84,7 @@ mod tests {
         let xc: Vec<u64> = (0..100).map(|_| c.next_u64()).collect();
         assert_eq!(xa, xb);
         assert_ne!(xa, xc);
-        assert_ne!(
-            Rng::for_stream(1, 0).next_u64(),
-            Rng::for_stream(1, 1).next_u64()
-        );
+        assert_ne!(Rng::for_stream(1, 0).next_u64(), Rng::for_stream(1, 1).next_u64());
     }
 
     #[test]

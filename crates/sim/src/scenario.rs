@@ -35,6 +35,8 @@ use neuroctl_core::plants::maglev::{ForceModel, MaglevParams};
 pub enum System {
     /// Paper B's magnetic levitation ball.
     Maglev,
+    /// Paper A's two-axis PMSM table.
+    XyTable,
 }
 
 /// `[meta]`: what the scenario is and where it comes from.
@@ -58,11 +60,41 @@ pub struct Meta {
     pub controller: String,
 }
 
+/// Per-system defaults of `[sim]`.
+pub trait SimDefaults {
+    /// RK4 sub-steps per sample.
+    const N_SUB: u32;
+    /// Simulated duration (s).
+    const DURATION_S: f64;
+    /// One-sample computation delay.
+    const DELAY: bool;
+}
+
+/// Paper B's `[sim]` defaults: 4 sub-steps, no computation delay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MaglevSim;
+impl SimDefaults for MaglevSim {
+    const N_SUB: u32 = 4;
+    const DURATION_S: f64 = 10.0;
+    const DELAY: bool = false;
+}
+
+/// Paper A's `[sim]` defaults: 8 sub-steps (the friction band is stiff) and
+/// the one-sample computation delay on (the PC reads the encoder, computes,
+/// then writes the DAC; SPEC §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct XySim;
+impl SimDefaults for XySim {
+    const N_SUB: u32 = 8;
+    const DURATION_S: f64 = 20.0;
+    const DELAY: bool = true;
+}
+
 /// `[sim]`: the sampled loop of SPEC §1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SimConfig {
-    /// T, controller sample period (s). Paper B: 1 ms (≥ 1 kHz).
+#[serde(deny_unknown_fields, default, bound = "")]
+pub struct SimConfig<D: SimDefaults> {
+    /// T, controller sample period (s). Both papers: 1 ms.
     pub dt_s: f64,
     /// RK4 sub-steps per sample (≥ 1).
     pub n_sub: u32,
@@ -70,17 +102,69 @@ pub struct SimConfig {
     pub duration_s: f64,
     /// Seed of the run's noise generator.
     pub seed: u64,
+    /// Apply each command one sample late (computation delay).
+    pub computation_delay: bool,
+    #[serde(skip)]
+    _system: std::marker::PhantomData<D>,
 }
 
-impl Default for SimConfig {
+impl<D: SimDefaults> Default for SimConfig<D> {
     fn default() -> Self {
         Self {
             dt_s: 1e-3,
-            n_sub: 4,
-            duration_s: 10.0,
+            n_sub: D::N_SUB,
+            duration_s: D::DURATION_S,
             seed: 1,
+            computation_delay: D::DELAY,
+            _system: std::marker::PhantomData,
         }
     }
+}
+
+impl<D: SimDefaults> SimConfig<D> {
+    /// The settings, without the system marker.
+    pub fn settings(&self) -> SimSettings {
+        SimSettings {
+            dt_s: self.dt_s,
+            n_sub: self.n_sub,
+            duration_s: self.duration_s,
+            seed: self.seed,
+            computation_delay: self.computation_delay,
+        }
+    }
+
+    /// Number of samples of a run.
+    pub fn samples(&self) -> usize {
+        (self.duration_s / self.dt_s).round() as usize
+    }
+
+    /// Checks the loop settings.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::error::check::*;
+        positive("sim.dt_s", self.dt_s)?;
+        range("sim.dt_s", self.dt_s, 1e-6, 0.1)?;
+        positive("sim.duration_s", self.duration_s)?;
+        if self.duration_s <= self.dt_s {
+            return Err(Invalid::new("sim.duration_s", self.duration_s, "must be longer than sim.dt_s"));
+        }
+        range("sim.duration_s", self.duration_s, 0.0, 1e5)?;
+        int_range("sim.n_sub", self.n_sub as i64, 1, 10_000)
+    }
+}
+
+/// The `[sim]` values of any system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimSettings {
+    /// T (s).
+    pub dt_s: f64,
+    /// RK4 sub-steps.
+    pub n_sub: u32,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Computation delay.
+    pub computation_delay: bool,
 }
 
 /// The force law, as named in scenario files.
@@ -166,10 +250,7 @@ impl MaglevPlantConfig {
             gravity_m_s2: self.gravity_m_s2,
             coil_resistance_ohm: self.coil_resistance_ohm,
             coil_inductance_h: self.coil_inductance_h,
-            amp_gain_v_per_a: 2.0
-                * std::f64::consts::PI
-                * self.current_bandwidth_hz
-                * self.coil_inductance_h
+            amp_gain_v_per_a: 2.0 * std::f64::consts::PI * self.current_bandwidth_hz * self.coil_inductance_h
                 - self.coil_resistance_ohm,
             rail_v: self.rail_v,
             floor_m: self.floor_mm * 1e-3,
@@ -195,12 +276,7 @@ pub struct MaglevSensorConfig {
 
 impl Default for MaglevSensorConfig {
     fn default() -> Self {
-        Self {
-            noise_v_rms: 1e-3,
-            adc_bits: 16,
-            adc_min_v: 0.0,
-            adc_max_v: 5.0,
-        }
+        Self { noise_v_rms: 1e-3, adc_bits: 16, adc_min_v: 0.0, adc_max_v: 5.0 }
     }
 }
 
@@ -222,13 +298,7 @@ pub struct MaglevActuatorConfig {
 
 impl Default for MaglevActuatorConfig {
     fn default() -> Self {
-        Self {
-            dac_bits: 14,
-            dac_min_v: 0.0,
-            dac_max_v: 10.0,
-            amp_gain_a_per_v: 1.1,
-            current_max_a: 11.0,
-        }
+        Self { dac_bits: 14, dac_min_v: 0.0, dac_max_v: 10.0, amp_gain_a_per_v: 1.1, current_max_a: 11.0 }
     }
 }
 
@@ -279,12 +349,7 @@ pub struct SineConfig {
 
 impl Default for SineConfig {
     fn default() -> Self {
-        Self {
-            offset_mm: 4.0,
-            amplitude_mm: 0.05,
-            freq_hz: 1.0,
-            lead_s: 1.0,
-        }
+        Self { offset_mm: 4.0, amplitude_mm: 0.05, freq_hz: 1.0, lead_s: 1.0 }
     }
 }
 
@@ -394,7 +459,7 @@ pub const NOMINAL_GAP_MM: f64 = 4.0;
 
 impl Default for MaglevControllerConfig {
     fn default() -> Self {
-        Self::nominal(SimConfig::default().dt_s)
+        Self::nominal(1e-3)
     }
 }
 
@@ -443,8 +508,7 @@ impl MaglevControllerConfig {
             prewarp: false,
         };
         let d = design_pid(&model, NOMINAL_GAP_MM);
-        let i0 = neuroctl_core::plants::maglev::Maglev::new(plant)
-            .equilibrium_current(NOMINAL_GAP_MM * 1e-3);
+        let i0 = neuroctl_core::plants::maglev::Maglev::new(plant).equilibrium_current(NOMINAL_GAP_MM * 1e-3);
         let bias_v = i0 / act.amp_gain_a_per_v;
         Self {
             output_filter_hz: model.output_filter_hz,
@@ -453,11 +517,7 @@ impl MaglevControllerConfig {
             bias_v,
             bias_scheduled: false,
             design_gap_mm: NOMINAL_GAP_MM,
-            gains: GainsConfig {
-                kp: d.gains.kp,
-                ki: d.gains.ki,
-                kd: d.gains.kd,
-            },
+            gains: GainsConfig { kp: d.gains.kp, ki: d.gains.ki, kd: d.gains.kd },
             tuning: TuningConfig {
                 eta_p: RELATIVE_TUNING_RATE * d.gains.kp,
                 eta_i: RELATIVE_TUNING_RATE * d.gains.ki,
@@ -485,12 +545,7 @@ pub struct MaglevMetricsConfig {
 
 impl Default for MaglevMetricsConfig {
     fn default() -> Self {
-        Self {
-            settle_window_s: 2.0,
-            settle_s: 2.0,
-            fail_bound_mm: 0.5,
-            contact_margin_mm: 0.05,
-        }
+        Self { settle_window_s: 2.0, settle_s: 2.0, fail_bound_mm: 0.5, contact_margin_mm: 0.05 }
     }
 }
 
@@ -502,7 +557,7 @@ pub struct MaglevScenario {
     pub meta: Meta,
     /// `[sim]`.
     #[serde(default)]
-    pub sim: SimConfig,
+    pub sim: SimConfig<MaglevSim>,
     /// `[plant]`.
     #[serde(default)]
     pub plant: MaglevPlantConfig,
@@ -527,24 +582,22 @@ pub struct MaglevScenario {
 pub enum Scenario {
     /// Paper B.
     Maglev(MaglevScenario),
+    /// Paper A.
+    XyTable(crate::xy_scenario::XyScenario),
 }
 
 /// The controllers each system offers, with a line on each.
 pub fn controllers(system: System) -> &'static [(&'static str, &'static str)] {
     match system {
         System::Maglev => &[
-            (
-                "rbf-pid",
-                "RBF-NN self-tuning incremental PID (paper B, SPEC §3.2)",
-            ),
-            (
-                "pid",
-                "same loop, fixed gains by pole placement at 4 mm (SPEC §3.3)",
-            ),
-            (
-                "constant",
-                "fixed DAC voltage, open loop (plant validation)",
-            ),
+            ("rbf-pid", "RBF-NN self-tuning incremental PID (paper B, SPEC §3.2)"),
+            ("pid", "same loop, fixed gains by pole placement at 4 mm (SPEC §3.3)"),
+            ("constant", "fixed DAC voltage, open loop (plant validation)"),
+        ],
+        System::XyTable => &[
+            ("rrnn-smc", "robust RNN sliding-mode control, U = Ŵ_RNN + Ĥ + K_s S (paper A, SPEC §2.2)"),
+            ("rnn", "the paper's RNN baseline, U = Ŵ_RNN + K_s S (SPEC §2.3)"),
+            ("smc-pid", "K_s S alone: PID with K_p = 2λK_s, K_i = λ²K_s, K_d = K_s (SPEC §2.3)"),
         ],
     }
 }
@@ -566,23 +619,13 @@ struct PeekMeta {
 impl Scenario {
     /// Parses TOML text, applies `--set` overrides, resolves defaults and
     /// validates. `origin` names the file in errors.
-    pub fn parse(
-        origin: &str,
-        text: &str,
-        overrides: &[(String, String)],
-    ) -> Result<Self, ScenarioError> {
-        let toml_err = |e: toml::de::Error| ScenarioError::Toml {
-            origin: origin.into(),
-            message: e.to_string(),
-        };
+    pub fn parse(origin: &str, text: &str, overrides: &[(String, String)]) -> Result<Self, ScenarioError> {
+        let toml_err = |e: toml::de::Error| ScenarioError::Toml { origin: origin.into(), message: e.to_string() };
         let mut table: toml::Table = text.parse().map_err(toml_err)?;
         // The file itself must be right, so its errors point at its own lines.
         let file_scenario = Self::from_table_text(text, &table).map_err(|e| match e {
             Deser::Toml(e) => toml_err(e),
-            Deser::Invalid(invalid) => ScenarioError::Invalid {
-                origin: origin.into(),
-                invalid,
-            },
+            Deser::Invalid(invalid) => ScenarioError::Invalid { origin: origin.into(), invalid },
         })?;
         if overrides.is_empty() {
             return Ok(file_scenario);
@@ -590,24 +633,14 @@ impl Scenario {
         for (key, value) in overrides {
             crate::overrides::apply(&mut table, key, value)?;
         }
-        let keys = overrides
-            .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect::<Vec<_>>()
-            .join(" ");
-        let doc = toml::to_string(&table).map_err(|e| ScenarioError::Toml {
-            origin: origin.into(),
-            message: e.to_string(),
-        })?;
+        let keys = overrides.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ");
+        let doc = toml::to_string(&table)
+            .map_err(|e| ScenarioError::Toml { origin: origin.into(), message: e.to_string() })?;
         Self::from_table_text(&doc, &table).map_err(|e| match e {
-            Deser::Toml(e) => ScenarioError::Override {
-                key: keys.clone(),
-                reason: e.message().trim().to_string(),
-            },
-            Deser::Invalid(invalid) => ScenarioError::Invalid {
-                origin: format!("{origin} with --set {keys}"),
-                invalid,
-            },
+            Deser::Toml(e) => ScenarioError::Override { key: keys.clone(), reason: e.message().trim().to_string() },
+            Deser::Invalid(invalid) => {
+                ScenarioError::Invalid { origin: format!("{origin} with --set {keys}"), invalid }
+            }
         })
     }
 
@@ -618,10 +651,7 @@ impl Scenario {
                 let mut s: MaglevScenario = toml::from_str(doc).map_err(Deser::Toml)?;
                 let given = |k: &str| table.get("controller").is_some_and(|c| c.get(k).is_some());
                 // Gains and rates not given follow the design at the scenario's sample period.
-                if s.sim.dt_s != SimConfig::default().dt_s
-                    && s.sim.dt_s.is_finite()
-                    && s.sim.dt_s > 0.0
-                {
+                if s.sim.dt_s != 1e-3 && s.sim.dt_s.is_finite() && s.sim.dt_s > 0.0 {
                     let nominal = MaglevControllerConfig::nominal(s.sim.dt_s);
                     if !given("gains") {
                         s.controller.gains = nominal.gains;
@@ -633,6 +663,7 @@ impl Scenario {
                 s.resolve();
                 Scenario::Maglev(s)
             }
+            System::XyTable => Scenario::XyTable(toml::from_str(doc).map_err(Deser::Toml)?),
         };
         scenario.validate().map_err(Deser::Invalid)?;
         Ok(scenario)
@@ -647,20 +678,23 @@ impl Scenario {
     pub fn meta(&self) -> &Meta {
         match self {
             Scenario::Maglev(s) => &s.meta,
+            Scenario::XyTable(s) => &s.meta,
         }
     }
 
-    /// `[sim]`, mutable (for `--seed`).
-    pub fn sim_mut(&mut self) -> &mut SimConfig {
+    /// Sets `sim.seed` (for `--seed`).
+    pub fn set_seed(&mut self, seed: u64) {
         match self {
-            Scenario::Maglev(s) => &mut s.sim,
+            Scenario::Maglev(s) => s.sim.seed = seed,
+            Scenario::XyTable(s) => s.sim.seed = seed,
         }
     }
 
-    /// `[sim]`.
-    pub fn sim(&self) -> &SimConfig {
+    /// The `[sim]` settings.
+    pub fn sim(&self) -> SimSettings {
         match self {
-            Scenario::Maglev(s) => &s.sim,
+            Scenario::Maglev(s) => s.sim.settings(),
+            Scenario::XyTable(s) => s.sim.settings(),
         }
     }
 
@@ -669,6 +703,7 @@ impl Scenario {
     pub fn to_toml(&self) -> String {
         let (meta, body) = match self {
             Scenario::Maglev(s) => (&s.meta, toml::to_string(s)),
+            Scenario::XyTable(s) => (&s.meta, toml::to_string(s)),
         };
         let body = body.expect("a resolved scenario always serializes");
         let mut out = String::new();
@@ -692,6 +727,7 @@ impl Scenario {
     fn validate(&self) -> Result<(), Invalid> {
         match self {
             Scenario::Maglev(s) => s.validate(),
+            Scenario::XyTable(s) => s.validate(),
         }
     }
 }
@@ -730,11 +766,7 @@ impl MaglevScenario {
         let slope = c.bias_v / c.design_gap_mm;
         MaglevPidParams {
             dt_s: self.sim.dt_s,
-            gains: neuroctl_core::control::pid::PidGains {
-                kp: c.gains.kp,
-                ki: c.gains.ki,
-                kd: c.gains.kd,
-            },
+            gains: neuroctl_core::control::pid::PidGains { kp: c.gains.kp, ki: c.gains.ki, kd: c.gains.kd },
             tuning: tuned.then_some(neuroctl_core::control::maglev::GainTuning {
                 eta_p: c.tuning.eta_p,
                 eta_i: c.tuning.eta_i,
@@ -754,18 +786,7 @@ impl MaglevScenario {
     fn validate(&self) -> Result<(), Invalid> {
         use crate::error::check::*;
         let s = &self.sim;
-        positive("sim.dt_s", s.dt_s)?;
-        range("sim.dt_s", s.dt_s, 1e-6, 0.1)?;
-        positive("sim.duration_s", s.duration_s)?;
-        if s.duration_s <= s.dt_s {
-            return Err(Invalid::new(
-                "sim.duration_s",
-                s.duration_s,
-                "must be longer than sim.dt_s",
-            ));
-        }
-        range("sim.duration_s", s.duration_s, 0.0, 1e5)?;
-        int_range("sim.n_sub", s.n_sub as i64, 1, 10_000)?;
+        s.validate()?;
 
         let p = &self.plant;
         positive("plant.mass_kg", p.mass_kg)?;
@@ -784,12 +805,7 @@ impl MaglevScenario {
         positive("plant.rail_v", p.rail_v)?;
         range("plant.floor_mm", p.floor_mm, 0.5, 8.0)?;
         range("plant.y_min_mm", p.y_min_mm, 1e-3, p.floor_mm)?;
-        range(
-            "plant.inductance_match_gap_mm",
-            p.inductance_match_gap_mm,
-            0.1,
-            8.0,
-        )?;
+        range("plant.inductance_match_gap_mm", p.inductance_match_gap_mm, 0.1, 8.0)?;
         range("plant.initial_gap_mm", p.initial_gap_mm, 0.0, p.floor_mm)?;
         if let Some(i) = p.initial_current_a {
             range("plant.initial_current_a", i, 0.0, 100.0)?;
@@ -797,11 +813,7 @@ impl MaglevScenario {
         if let ForceLaw::Inductance = p.force_law {
             let m = p.params();
             m.validate().map_err(|e| {
-                Invalid::new(
-                    "plant.inductance_match_gap_mm",
-                    p.inductance_match_gap_mm,
-                    &e.to_string(),
-                )
+                Invalid::new("plant.inductance_match_gap_mm", p.inductance_match_gap_mm, &e.to_string())
             })?;
         }
 
@@ -809,22 +821,12 @@ impl MaglevScenario {
         range("sensor.noise_v_rms", se.noise_v_rms, 0.0, 1.0)?;
         int_range("sensor.adc_bits", se.adc_bits as i64, 1, 32)?;
         finite("sensor.adc_min_v", se.adc_min_v)?;
-        greater(
-            "sensor.adc_max_v",
-            se.adc_max_v,
-            "sensor.adc_min_v",
-            se.adc_min_v,
-        )?;
+        greater("sensor.adc_max_v", se.adc_max_v, "sensor.adc_min_v", se.adc_min_v)?;
 
         let a = &self.actuator;
         int_range("actuator.dac_bits", a.dac_bits as i64, 1, 32)?;
         finite("actuator.dac_min_v", a.dac_min_v)?;
-        greater(
-            "actuator.dac_max_v",
-            a.dac_max_v,
-            "actuator.dac_min_v",
-            a.dac_min_v,
-        )?;
+        greater("actuator.dac_max_v", a.dac_max_v, "actuator.dac_min_v", a.dac_min_v)?;
         positive("actuator.amp_gain_a_per_v", a.amp_gain_a_per_v)?;
         positive("actuator.current_max_a", a.current_max_a)?;
 
@@ -832,21 +834,12 @@ impl MaglevScenario {
         match &self.reference {
             MaglevReference::Positioning(r) => {
                 range("reference.positioning.start_mm", r.start_mm, 0.0, floor)?;
-                range(
-                    "reference.positioning.initial_hold_s",
-                    r.initial_hold_s,
-                    0.0,
-                    1e4,
-                )?;
+                range("reference.positioning.initial_hold_s", r.initial_hold_s, 0.0, 1e4)?;
                 range("reference.positioning.ramp_s", r.ramp_s, 0.0, 1e4)?;
                 positive("reference.positioning.hold_s", r.hold_s)?;
                 range("reference.positioning.descent_s", r.descent_s, 0.0, 1e4)?;
                 if r.levels_mm.is_empty() {
-                    return Err(Invalid::text(
-                        "reference.positioning.levels_mm",
-                        "[]",
-                        "must list at least one level",
-                    ));
+                    return Err(Invalid::text("reference.positioning.levels_mm", "[]", "must list at least one level"));
                 }
                 for l in &r.levels_mm {
                     range("reference.positioning.levels_mm", *l, 0.0, floor)?;
@@ -892,10 +885,7 @@ impl MaglevScenario {
             return Err(Invalid::new(
                 "sim.duration_s",
                 s.duration_s,
-                &format!(
-                    "must cover the reference, which ends at {:.3} s",
-                    self.reference_end_s()
-                ),
+                &format!("must cover the reference, which ends at {:.3} s", self.reference_end_s()),
             ));
         }
 
@@ -927,28 +917,14 @@ impl MaglevScenario {
         ] {
             positive(k, v)?;
             if v >= nyq {
-                return Err(Invalid::new(
-                    k,
-                    v,
-                    &format!("must be below the Nyquist frequency {nyq} Hz"),
-                ));
+                return Err(Invalid::new(k, v, &format!("must be below the Nyquist frequency {nyq} Hz")));
             }
         }
         range("controller.bias_v", c.bias_v, a.dac_min_v, a.dac_max_v)?;
         range("controller.design_gap_mm", c.design_gap_mm, 0.1, floor)?;
-        range(
-            "controller.constant.dac_v",
-            c.constant.dac_v,
-            a.dac_min_v,
-            a.dac_max_v,
-        )?;
+        range("controller.constant.dac_v", c.constant.dac_v, a.dac_min_v, a.dac_max_v)?;
         let id = &c.identifier;
-        range(
-            "controller.identifier.learning_rate",
-            id.learning_rate,
-            0.0,
-            100.0,
-        )?;
+        range("controller.identifier.learning_rate", id.learning_rate, 0.0, 100.0)?;
         range("controller.identifier.momentum", id.momentum, 0.0, 0.999)?;
         positive("controller.identifier.min_width", id.min_width)?;
         for row in &id.centres {
@@ -969,16 +945,13 @@ impl MaglevScenario {
             finite("controller.identifier.weights", *w)?;
         }
         // The core's own checks, as a last line of defence.
-        self.pid_params(true).validate().map_err(|e| {
-            Invalid::text(
-                "controller",
-                "",
-                &format!("rejected by the controller: {e}"),
-            )
-        })?;
-        self.plant.params().validate().map_err(|e| {
-            Invalid::text("plant", "", &format!("rejected by the plant model: {e}"))
-        })?;
+        self.pid_params(true)
+            .validate()
+            .map_err(|e| Invalid::text("controller", "", &format!("rejected by the controller: {e}")))?;
+        self.plant
+            .params()
+            .validate()
+            .map_err(|e| Invalid::text("plant", "", &format!("rejected by the plant model: {e}")))?;
         Ok(())
     }
 }

@@ -33,11 +33,7 @@ impl Status {
     pub fn fault_message(&self) -> Option<String> {
         match self {
             Status::Ok => None,
-            Status::Fault {
-                reason,
-                t_s,
-                sample,
-            } => Some(format!("{reason} at t = {t_s:.6} s (sample {sample})")),
+            Status::Fault { reason, t_s, sample } => Some(format!("{reason} at t = {t_s:.6} s (sample {sample})")),
         }
     }
 }
@@ -76,20 +72,9 @@ pub struct Trace {
 impl Trace {
     /// An empty trace with the given `(name, unit)` columns after time.
     pub fn new(columns: &[(&str, &str)]) -> Self {
-        let mut signals = vec![Signal {
-            name: "t".into(),
-            unit: "s".into(),
-            data: Vec::new(),
-        }];
-        signals.extend(columns.iter().map(|(n, u)| Signal {
-            name: (*n).into(),
-            unit: (*u).into(),
-            data: Vec::new(),
-        }));
-        Self {
-            signals,
-            status: Status::Ok,
-        }
+        let mut signals = vec![Signal { name: "t".into(), unit: "s".into(), data: Vec::new() }];
+        signals.extend(columns.iter().map(|(n, u)| Signal { name: (*n).into(), unit: (*u).into(), data: Vec::new() }));
+        Self { signals, status: Status::Ok }
     }
 
     /// Reserves room for `n` rows.
@@ -125,10 +110,7 @@ impl Trace {
 
     /// A signal by name (without unit).
     pub fn get(&self, name: &str) -> Option<&[f64]> {
-        self.signals
-            .iter()
-            .find(|s| s.name == name)
-            .map(|s| s.data.as_slice())
+        self.signals.iter().find(|s| s.name == name).map(|s| s.data.as_slice())
     }
 
     /// Writes the trace as CSV, header `name_unit`, full round-trip
@@ -161,12 +143,7 @@ mod tests {
         let text = String::from_utf8(buf).unwrap();
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some("t_s,gap_mm,kp"));
-        let second: Vec<f64> = lines
-            .next()
-            .unwrap()
-            .split(',')
-            .map(|v| v.parse().unwrap())
-            .collect();
+        let second: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(second, vec![0.0, 8.0, 1.0 / 3.0]);
         assert_eq!(t.get("gap").unwrap(), &[8.0, 7.999]);
         assert_eq!(t.len(), 2);
@@ -174,11 +151,7 @@ mod tests {
 
     #[test]
     fn fault_status_describes_reason_time_and_sample() {
-        let s = Status::Fault {
-            reason: "non-finite plant state".into(),
-            t_s: 1.5,
-            sample: 1500,
-        };
+        let s = Status::Fault { reason: "non-finite plant state".into(), t_s: 1.5, sample: 1500 };
         assert_eq!(s.as_str(), "fault");
         let m = s.fault_message().unwrap();
         assert!(m.contains("non-finite plant state") && m.contains("1.5") && m.contains("1500"));

@@ -113,17 +113,12 @@ impl<R: Real> MaglevPidParams<R> {
             check_range("tuning.eta_d", t.eta_d, R::ZERO, big)?;
         }
         self.identifier.validate()?;
-        for (name, hz) in [
-            ("output_filter_hz", self.output_filter_hz),
-            ("measurement_filter_hz", self.measurement_filter_hz),
-        ] {
-            LowPassParams {
-                cutoff_hz: hz,
-                dt_s: self.dt_s,
-                prewarp: self.prewarp,
-            }
-            .validate()
-            .map_err(|_| ParamError::OutOfRange(name))?;
+        for (name, hz) in
+            [("output_filter_hz", self.output_filter_hz), ("measurement_filter_hz", self.measurement_filter_hz)]
+        {
+            LowPassParams { cutoff_hz: hz, dt_s: self.dt_s, prewarp: self.prewarp }
+                .validate()
+                .map_err(|_| ParamError::OutOfRange(name))?;
         }
         check_range("dac_min_v", self.dac_min_v, -big, big)?;
         check_range("dac_max_v", self.dac_max_v, self.dac_min_v, big)?;
@@ -178,11 +173,7 @@ pub struct MaglevPid<R: Real> {
 impl<R: Real> MaglevPid<R> {
     /// A controller at its initial state. `params` must validate.
     pub fn new(params: MaglevPidParams<R>) -> Self {
-        let lp = |hz| LowPassParams {
-            cutoff_hz: hz,
-            dt_s: params.dt_s,
-            prewarp: params.prewarp,
-        };
+        let lp = |hz| LowPassParams { cutoff_hz: hz, dt_s: params.dt_s, prewarp: params.prewarp };
         Self {
             params,
             pid: IncrementalPid::new(),
@@ -195,10 +186,7 @@ impl<R: Real> MaglevPid<R> {
             last_output: params.bias_v,
             started: false,
             rejected: 0,
-            last: MaglevDiagnostics {
-                gains: params.gains,
-                ..Default::default()
-            },
+            last: MaglevDiagnostics { gains: params.gains, ..Default::default() },
         }
     }
 
@@ -273,9 +261,7 @@ impl<R: Real> Controller<R> for MaglevPid<R> {
         let (jacobian, identifier_error) = self.adapt_gains(e, y);
         let bias = self.bias(*r_mm);
         let (dac_min, dac_max) = (self.params.dac_min_v, self.params.dac_max_v);
-        let u = self
-            .pid
-            .update(e, &self.gains, bias - dac_max, bias - dac_min);
+        let u = self.pid.update(e, &self.gains, bias - dac_max, bias - dac_min);
         let uf = self.u_filter.update(u);
         let out = (bias - uf).clamp(dac_min, dac_max);
         self.y_prev = y;
@@ -335,12 +321,7 @@ impl<R: Real> Controller<R> for Constant<R> {
 
     fn update(&mut self, r_mm: &R, volts: &R) -> (R, MaglevDiagnostics<R>) {
         let y = gap_mm_from_volts(*volts);
-        let diag = MaglevDiagnostics {
-            gap_raw_mm: y,
-            gap_filtered_mm: y,
-            error_mm: *r_mm - y,
-            ..Default::default()
-        };
+        let diag = MaglevDiagnostics { gap_raw_mm: y, gap_filtered_mm: y, error_mm: *r_mm - y, ..Default::default() };
         (self.params.dac_v, diag)
     }
 
@@ -355,11 +336,7 @@ mod tests {
     fn params(tuning: Option<GainTuning<f64>>) -> MaglevPidParams<f64> {
         MaglevPidParams {
             dt_s: 1e-3,
-            gains: PidGains {
-                kp: 8.0,
-                ki: 0.3,
-                kd: 60.0,
-            },
+            gains: PidGains { kp: 8.0, ki: 0.3, kd: 60.0 },
             tuning,
             identifier: MaglevPidParams::default_identifier(),
             output_filter_hz: 200.0,
@@ -372,11 +349,7 @@ mod tests {
         }
     }
 
-    const TUNING: GainTuning<f64> = GainTuning {
-        eta_p: 50.0,
-        eta_i: 5.0,
-        eta_d: 500.0,
-    };
+    const TUNING: GainTuning<f64> = GainTuning { eta_p: 50.0, eta_i: 5.0, eta_d: 500.0 };
 
     #[test]
     fn at_the_setpoint_the_loop_outputs_its_bias() {
@@ -455,16 +428,8 @@ mod tests {
     fn maglev_pid_runs_in_f32() {
         let p = MaglevPidParams::<f32> {
             dt_s: 1e-3,
-            gains: PidGains {
-                kp: 8.0,
-                ki: 0.3,
-                kd: 60.0,
-            },
-            tuning: Some(GainTuning {
-                eta_p: 50.0,
-                eta_i: 5.0,
-                eta_d: 500.0,
-            }),
+            gains: PidGains { kp: 8.0, ki: 0.3, kd: 60.0 },
+            tuning: Some(GainTuning { eta_p: 50.0, eta_i: 5.0, eta_d: 500.0 }),
             identifier: MaglevPidParams::default_identifier(),
             output_filter_hz: 200.0,
             measurement_filter_hz: 300.0,

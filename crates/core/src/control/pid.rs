@@ -46,11 +46,7 @@ pub struct IncrementalPid<R> {
 impl<R: Real> IncrementalPid<R> {
     /// At rest: zero error history, zero output.
     pub fn new() -> Self {
-        Self {
-            e1: R::ZERO,
-            e2: R::ZERO,
-            u: R::ZERO,
-        }
+        Self { e1: R::ZERO, e2: R::ZERO, u: R::ZERO }
     }
 
     /// Zero history and output.
@@ -69,11 +65,7 @@ impl<R: Real> IncrementalPid<R> {
     /// The increments for the error `e` = e(k), without changing state.
     #[inline]
     pub fn terms(&self, e: R) -> PidTerms<R> {
-        PidTerms {
-            xp: e - self.e1,
-            xi: e,
-            xd: e - R::TWO * self.e1 + self.e2,
-        }
+        PidTerms { xp: e - self.e1, xi: e, xd: e - R::TWO * self.e1 + self.e2 }
     }
 
     /// The last output u(k−1).
@@ -108,10 +100,7 @@ pub struct PositionalPid<R> {
 impl<R: Real> PositionalPid<R> {
     /// At rest.
     pub fn new() -> Self {
-        Self {
-            sum: R::ZERO,
-            e1: R::ZERO,
-        }
+        Self { sum: R::ZERO, e1: R::ZERO }
     }
 
     /// One step of eq. (23). Non-finite errors are rejected (returns the
@@ -136,11 +125,7 @@ mod tests {
 
     #[test]
     fn incremental_pid_equals_positional_pid_on_the_same_error_sequence() {
-        let g = PidGains {
-            kp: 2.5,
-            ki: 0.3,
-            kd: 7.0,
-        };
+        let g = PidGains { kp: 2.5, ki: 0.3, kd: 7.0 };
         let mut inc = IncrementalPid::<f64>::new();
         let mut pos = PositionalPid::<f64>::new();
         // A deterministic, irregular error sequence.
@@ -152,20 +137,13 @@ mod tests {
             let e = ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) + (k as f64 * 0.01).sin();
             let a = inc.update(e, &g, f64::NEG_INFINITY, f64::INFINITY);
             let b = pos.update(e, &g);
-            assert!(
-                (a - b).abs() <= EQUIVALENCE_TOLERANCE * (1.0 + b.abs()),
-                "k={k}: {a} vs {b}"
-            );
+            assert!((a - b).abs() <= EQUIVALENCE_TOLERANCE * (1.0 + b.abs()), "k={k}: {a} vs {b}");
         }
     }
 
     #[test]
     fn incremental_pid_clamps_its_stored_output() {
-        let g = PidGains {
-            kp: 0.0,
-            ki: 1.0,
-            kd: 0.0,
-        };
+        let g = PidGains { kp: 0.0, ki: 1.0, kd: 0.0 };
         let mut inc = IncrementalPid::<f64>::new();
         for _ in 0..100 {
             inc.update(1.0, &g, -2.0, 2.0);
@@ -177,11 +155,7 @@ mod tests {
 
     #[test]
     fn incremental_pid_never_stores_non_finite_values() {
-        let g = PidGains {
-            kp: 1.0,
-            ki: 1.0,
-            kd: 1.0,
-        };
+        let g = PidGains { kp: 1.0, ki: 1.0, kd: 1.0 };
         let mut inc = IncrementalPid::<f64>::new();
         inc.update(0.5, &g, -10.0, 10.0);
         let before = inc.output();

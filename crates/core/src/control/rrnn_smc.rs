@@ -37,7 +37,8 @@
 //! **Velocity.** ė uses the reference velocity minus a filtered backward
 //! difference of the encoder angle (eq. 41 low-pass, cutoff
 //! `velocity_filter_hz`): one encoder count (1 µm, 1.57 mrad) per 1 ms
-//! sample is a 1.57 rad/s step.
+//! sample is a 1.57 rad/s step. At the first sample the estimate starts at
+//! the reference rate (the axis starts on its trajectory).
 //!
 //! **Projection** keeps δ ≥ δ_min, |r_k| ≤ r_max, |Φ_k| ≤ U_max and
 //! |Ĥ| ≤ U_max; projection onto a convex set keeps the Lyapunov argument.
@@ -258,9 +259,11 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
         let mut filter = self.rate_filter;
         let rate = match m.rate_rad_s {
             Some(v) => v,
+            // First sample: no difference yet; the axis is taken to start on
+            // its trajectory, so the estimate starts at the reference rate.
             None if !self.started => {
-                filter.reset(R::ZERO);
-                R::ZERO
+                filter.reset(r.rate_rad_s);
+                r.rate_rad_s
             }
             None => filter.update((m.angle_rad - self.prev_angle) / p.dt_s),
         };

@@ -47,12 +47,7 @@ impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
     #[inline]
     pub fn forward(&self, x: &[R; I], psi: &mut [R; H]) -> R {
         let mut y = R::ZERO;
-        for (((p, c), eta), w) in psi
-            .iter_mut()
-            .zip(&self.centres)
-            .zip(&self.widths)
-            .zip(&self.weights)
-        {
+        for (((p, c), eta), w) in psi.iter_mut().zip(&self.centres).zip(&self.widths).zip(&self.weights) {
             let d2 = sq_dist(x, c);
             *p = (-d2 / (R::TWO * *eta * *eta)).exp();
             y += *w * *p;
@@ -70,12 +65,7 @@ impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
     #[inline]
     pub fn input_derivative(&self, x: &[R; I], psi: &[R; H], input: usize) -> R {
         let mut d = R::ZERO;
-        for (((p, c), eta), w) in psi
-            .iter()
-            .zip(&self.centres)
-            .zip(&self.widths)
-            .zip(&self.weights)
-        {
+        for (((p, c), eta), w) in psi.iter().zip(&self.centres).zip(&self.widths).zip(&self.weights) {
             d += *w * *p * (c[input] - x[input]) / (*eta * *eta);
         }
         d
@@ -84,17 +74,8 @@ impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
     /// ∂y/∂p for every parameter p at `x`, given the activations there.
     #[inline]
     pub fn gradient(&self, x: &[R; I], psi: &[R; H], g: &mut RbfGradient<R, I, H>) {
-        let params = self
-            .centres
-            .iter()
-            .zip(&self.widths)
-            .zip(&self.weights)
-            .zip(psi);
-        let grads = g
-            .centres
-            .iter_mut()
-            .zip(g.widths.iter_mut())
-            .zip(g.weights.iter_mut());
+        let params = self.centres.iter().zip(&self.widths).zip(&self.weights).zip(psi);
+        let grads = g.centres.iter_mut().zip(g.widths.iter_mut()).zip(g.weights.iter_mut());
         for ((((c, eta), w), p), ((gc, gw), gwt)) in params.zip(grads) {
             let eta2 = *eta * *eta;
             let wpsi = *w * *p;
@@ -111,10 +92,7 @@ impl<R: Real, const I: usize, const H: usize> Rbf<R, I, H> {
 
     /// True when every parameter is finite.
     pub fn is_finite(&self) -> bool {
-        self.widths
-            .iter()
-            .chain(self.weights.iter())
-            .all(|v| v.is_finite())
+        self.widths.iter().chain(self.weights.iter()).all(|v| v.is_finite())
             && self.centres.iter().flatten().all(|v| v.is_finite())
     }
 }
@@ -144,12 +122,7 @@ pub struct RbfIdentifierParams<R, const I: usize, const H: usize> {
 impl<R: Real, const I: usize, const H: usize> RbfIdentifierParams<R, I, H> {
     /// Checks rates in range, widths above `min_width`, everything finite.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_range(
-            "learning_rate",
-            self.learning_rate,
-            R::ZERO,
-            R::from_f64(100.0),
-        )?;
+        check_range("learning_rate", self.learning_rate, R::ZERO, R::from_f64(100.0))?;
         // Heavy-ball momentum is stable for 0 ≤ ρ < 1.
         check_range("momentum", self.momentum, R::ZERO, R::ONE - R::EPSILON)?;
         check_range("min_width", self.min_width, R::EPSILON, R::from_f64(1e6))?;
@@ -195,11 +168,7 @@ impl<R: Real, const I: usize, const H: usize> RbfIdentifier<R, I, H> {
             net: params.initial,
             prev: params.initial,
             psi: [R::ZERO; H],
-            grad: RbfGradient {
-                centres: [[R::ZERO; I]; H],
-                widths: [R::ZERO; H],
-                weights: [R::ZERO; H],
-            },
+            grad: RbfGradient { centres: [[R::ZERO; I]; H], widths: [R::ZERO; H], weights: [R::ZERO; H] },
         }
     }
 
@@ -220,41 +189,27 @@ impl<R: Real, const I: usize, const H: usize> RbfIdentifier<R, I, H> {
         let y = self.net.forward(x, &mut self.psi);
         let e = target - y;
         if !(y.is_finite() && e.is_finite()) {
-            return RbfStep {
-                prediction: y,
-                error: e,
-                accepted: false,
-            };
+            return RbfStep { prediction: y, error: e, accepted: false };
         }
         self.net.gradient(x, &self.psi, &mut self.grad);
         let mu_e = self.params.learning_rate * e;
         let rho = self.params.momentum;
         let mut next = self.net;
         for j in 0..H {
-            next.weights[j] +=
-                mu_e * self.grad.weights[j] + rho * (self.net.weights[j] - self.prev.weights[j]);
+            next.weights[j] += mu_e * self.grad.weights[j] + rho * (self.net.weights[j] - self.prev.weights[j]);
             for i in 0..I {
-                next.centres[j][i] += mu_e * self.grad.centres[j][i]
-                    + rho * (self.net.centres[j][i] - self.prev.centres[j][i]);
+                next.centres[j][i] +=
+                    mu_e * self.grad.centres[j][i] + rho * (self.net.centres[j][i] - self.prev.centres[j][i]);
             }
-            next.widths[j] +=
-                mu_e * self.grad.widths[j] + rho * (self.net.widths[j] - self.prev.widths[j]);
+            next.widths[j] += mu_e * self.grad.widths[j] + rho * (self.net.widths[j] - self.prev.widths[j]);
             next.widths[j] = next.widths[j].max(self.params.min_width);
         }
         if !next.is_finite() {
-            return RbfStep {
-                prediction: y,
-                error: e,
-                accepted: false,
-            };
+            return RbfStep { prediction: y, error: e, accepted: false };
         }
         self.prev = self.net;
         self.net = next;
-        RbfStep {
-            prediction: y,
-            error: e,
-            accepted: true,
-        }
+        RbfStep { prediction: y, error: e, accepted: true }
     }
 
     /// ∂y/∂X_`input` of the current network at `x` (eq. 32).
@@ -272,11 +227,7 @@ mod tests {
     const FD_TOLERANCE: f64 = 1e-6;
 
     fn net() -> Rbf<f64, 2, 3> {
-        Rbf {
-            centres: [[0.3, 1.0], [3.5, 4.2], [6.1, 7.0]],
-            widths: [2.1, 3.0, 2.6],
-            weights: [0.4, -0.7, 1.3],
-        }
+        Rbf { centres: [[0.3, 1.0], [3.5, 4.2], [6.1, 7.0]], widths: [2.1, 3.0, 2.6], weights: [0.4, -0.7, 1.3] }
     }
 
     fn close(a: f64, b: f64) -> bool {
@@ -307,11 +258,7 @@ mod tests {
         let x = [2.2, 3.1];
         let mut psi = [0.0; 3];
         n.forward(&x, &mut psi);
-        let mut g = RbfGradient {
-            centres: [[0.0; 2]; 3],
-            widths: [0.0; 3],
-            weights: [0.0; 3],
-        };
+        let mut g = RbfGradient { centres: [[0.0; 2]; 3], widths: [0.0; 3], weights: [0.0; 3] };
         n.gradient(&x, &psi, &mut g);
         let fd = |f: &dyn Fn(&mut Rbf<f64, 2, 3>, f64)| {
             let mut p = n;
@@ -333,12 +280,7 @@ mod tests {
     }
 
     fn identifier(momentum: f64) -> RbfIdentifier<f64, 2, 3> {
-        RbfIdentifier::new(RbfIdentifierParams {
-            learning_rate: 0.1,
-            momentum,
-            min_width: 0.1,
-            initial: net(),
-        })
+        RbfIdentifier::new(RbfIdentifierParams { learning_rate: 0.1, momentum, min_width: 0.1, initial: net() })
     }
 
     #[test]
@@ -348,20 +290,13 @@ mod tests {
         let before = id.net;
         let mut psi = [0.0; 3];
         let y0 = before.forward(&x, &mut psi);
-        let mut g = RbfGradient {
-            centres: [[0.0; 2]; 3],
-            widths: [0.0; 3],
-            weights: [0.0; 3],
-        };
+        let mut g = RbfGradient { centres: [[0.0; 2]; 3], widths: [0.0; 3], weights: [0.0; 3] };
         before.gradient(&x, &psi, &mut g);
         let step = id.train(&x, 5.0);
         assert!(step.accepted);
         assert_eq!(step.error, 5.0 - y0);
         for j in 0..3 {
-            approx::assert_relative_eq!(
-                id.net.weights[j],
-                before.weights[j] + 0.1 * step.error * g.weights[j]
-            );
+            approx::assert_relative_eq!(id.net.weights[j], before.weights[j] + 0.1 * step.error * g.weights[j]);
         }
     }
 
@@ -386,10 +321,7 @@ mod tests {
         assert!(!id.train(&[f64::INFINITY, 1.0], 1.0).accepted);
         assert_eq!(id.net, before);
         for k in 0..500 {
-            id.train(
-                &[k as f64 * 0.01, 2.0],
-                if k % 2 == 0 { 50.0 } else { -50.0 },
-            );
+            id.train(&[k as f64 * 0.01, 2.0], if k % 2 == 0 { 50.0 } else { -50.0 });
             assert!(id.net.widths.iter().all(|w| *w >= 0.1));
             assert!(id.net.is_finite());
         }

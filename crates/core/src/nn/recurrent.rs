@@ -52,11 +52,7 @@ impl<R: Real, const M: usize, const K: usize> RecurrentGaussian<R, M, K> {
     pub fn initial() -> Self {
         let mut centres = [[R::ZERO; M]; K];
         for (k, c) in centres.iter_mut().enumerate() {
-            let v = if K > 1 {
-                R::from_f64(-1.0 + 2.0 * k as f64 / (K - 1) as f64)
-            } else {
-                R::ZERO
-            };
+            let v = if K > 1 { R::from_f64(-1.0 + 2.0 * k as f64 / (K - 1) as f64) } else { R::ZERO };
             for ci in c.iter_mut() {
                 *ci = v;
             }
@@ -79,11 +75,7 @@ impl<R: Real, const M: usize, const K: usize> RecurrentGaussian<R, M, K> {
         for k in 0..K {
             let fb = self.recurrence[k] * self.theta_prev[k];
             let mut s = R::ZERO;
-            for ((zi, (xi, vi)), di) in z[k]
-                .iter_mut()
-                .zip(x.iter().zip(&self.centres[k]))
-                .zip(&self.widths[k])
-            {
+            for ((zi, (xi, vi)), di) in z[k].iter_mut().zip(x.iter().zip(&self.centres[k])).zip(&self.widths[k]) {
                 *zi = *xi + fb - *vi;
                 s += (*di * *zi).sq();
             }

@@ -59,11 +59,7 @@ impl<R: Real> ForceModel<R> {
         // ½ L₀ a / (a + Y)² = k / Y² with a = Y  ⇒  L₀ = 8 k / Y.
         let a = gap_m;
         let l0 = R::from_f64(8.0) * k / gap_m;
-        ForceModel::Inductance {
-            l_inf_h: coil_l_h - l0 * R::HALF,
-            l0_h: l0,
-            a_m: a,
-        }
+        ForceModel::Inductance { l_inf_h: coil_l_h - l0 * R::HALF, l0_h: l0, a_m: a }
     }
 }
 
@@ -123,12 +119,7 @@ impl<R: Real> MaglevParams<R> {
         check_range("mass_kg", self.mass_kg, tiny, big)?;
         check_range("force_constant", self.force_constant, tiny, big)?;
         check_range("gravity_m_s2", self.gravity_m_s2, tiny, big)?;
-        check_range(
-            "coil_resistance_ohm",
-            self.coil_resistance_ohm,
-            R::ZERO,
-            big,
-        )?;
+        check_range("coil_resistance_ohm", self.coil_resistance_ohm, R::ZERO, big)?;
         check_range("coil_inductance_h", self.coil_inductance_h, tiny, big)?;
         check_range("amp_gain_v_per_a", self.amp_gain_v_per_a, R::ZERO, big)?;
         check_range("rail_v", self.rail_v, tiny, big)?;
@@ -207,8 +198,7 @@ impl<R: Real> Maglev<R> {
     #[inline]
     pub fn amplifier_voltage(&self, i_cmd: R, i: R) -> R {
         let p = &self.params;
-        (p.amp_gain_v_per_a * (i_cmd - i) + p.coil_resistance_ohm * i_cmd)
-            .clamp(-p.rail_v, p.rail_v)
+        (p.amp_gain_v_per_a * (i_cmd - i) + p.coil_resistance_ohm * i_cmd).clamp(-p.rail_v, p.rail_v)
     }
 }
 
@@ -330,11 +320,7 @@ mod tests {
             approx::assert_relative_eq!(i0, analytic, max_relative = FORCE_TOLERANCE);
             let mut dx = [0.0; 3];
             p.derivative(0.0, &[y, 0.0, i0], &i0, &mut dx);
-            assert!(
-                dx[VELOCITY].abs() < FORCE_TOLERANCE,
-                "accel {}",
-                dx[VELOCITY]
-            );
+            assert!(dx[VELOCITY].abs() < FORCE_TOLERANCE, "accel {}", dx[VELOCITY]);
             assert!(dx[CURRENT].abs() < 1e-9, "dI/dt {}", dx[CURRENT]);
         }
     }
@@ -343,21 +329,12 @@ mod tests {
     fn inductance_model_is_matched_and_in_balance_too() {
         let base = MaglevParams::<f64>::default();
         let mut params = base;
-        params.force_model =
-            ForceModel::inductance_matched(base.force_constant, base.coil_inductance_h, 0.004);
+        params.force_model = ForceModel::inductance_matched(base.force_constant, base.coil_inductance_h, 0.004);
         params.validate().unwrap();
         let p = Maglev::new(params);
         let q = plant();
-        approx::assert_relative_eq!(
-            p.force(0.004, 3.0),
-            q.force(0.004, 3.0),
-            max_relative = 1e-12
-        );
-        approx::assert_relative_eq!(
-            p.inductance(0.004).0,
-            base.coil_inductance_h,
-            max_relative = 1e-12
-        );
+        approx::assert_relative_eq!(p.force(0.004, 3.0), q.force(0.004, 3.0), max_relative = 1e-12);
+        approx::assert_relative_eq!(p.inductance(0.004).0, base.coil_inductance_h, max_relative = 1e-12);
         // dL/dY by finite differences, and F = −½ I² dL/dY.
         let h = 1e-7;
         let fd = (p.inductance(0.003 + h).0 - p.inductance(0.003 - h).0) / (2.0 * h);
@@ -418,26 +395,15 @@ mod tests {
         let p = plant();
         let mut rk = Rk4::<f64, 3>::new();
         let mut x = [0.008, 0.0, 0.0];
-        let tau =
-            p.params.coil_inductance_h / (p.params.amp_gain_v_per_a + p.params.coil_resistance_ohm);
+        let tau = p.params.coil_inductance_h / (p.params.amp_gain_v_per_a + p.params.coil_resistance_ohm);
         // A small step stays off the rail: first-order response.
         let step = 0.1;
-        assert!(
-            (p.params.amp_gain_v_per_a + p.params.coil_resistance_ohm) * step < p.params.rail_v
-        );
+        assert!((p.params.amp_gain_v_per_a + p.params.coil_resistance_ohm) * step < p.params.rail_v);
         rk.advance(&p, 0.0, &mut x, &step, tau, 200);
-        approx::assert_relative_eq!(
-            x[CURRENT],
-            step * (1.0 - (-1.0f64).exp()),
-            max_relative = 1e-6
-        );
+        approx::assert_relative_eq!(x[CURRENT], step * (1.0 - (-1.0f64).exp()), max_relative = 1e-6);
         rk.advance(&p, tau, &mut x, &step, 40.0 * tau, 4000);
         approx::assert_relative_eq!(x[CURRENT], step, max_relative = 1e-9);
-        approx::assert_relative_eq!(
-            1.0 / (2.0 * core::f64::consts::PI * tau),
-            1000.0,
-            max_relative = 1e-9
-        );
+        approx::assert_relative_eq!(1.0 / (2.0 * core::f64::consts::PI * tau), 1000.0, max_relative = 1e-9);
     }
 
     #[test]
@@ -478,10 +444,7 @@ mod tests {
             let v = volts_from_gap_mm(mm);
             assert!((SENSOR_V_AT_0MM - 1e-5..=SENSOR_V_AT_8MM + 1e-5).contains(&v));
             let back = gap_mm_from_volts(v);
-            assert!(
-                (back - mm).abs() < SENSOR_TOLERANCE_MM,
-                "{mm} mm -> {v} V -> {back} mm"
-            );
+            assert!((back - mm).abs() < SENSOR_TOLERANCE_MM, "{mm} mm -> {v} V -> {back} mm");
         }
         // Ends of the calibration match the paper's 0–8 mm span.
         assert!(gap_mm_from_volts(SENSOR_V_AT_0MM).abs() < 1e-6);

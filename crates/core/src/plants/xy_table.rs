@@ -280,7 +280,8 @@ impl<R: Real> Plant<R, 6> for XyTable<R> {
         // At a travel end, the stop holds the axis against outward motion.
         let at_stop = |theta: R, omega: R, acc: R, axis: &AxisParams<R>| {
             let end = axis.travel_m * axis.rad_per_m();
-            (theta <= R::ZERO && omega <= R::ZERO && acc < R::ZERO) || (theta >= end && omega >= R::ZERO && acc > R::ZERO)
+            (theta <= R::ZERO && omega <= R::ZERO && acc < R::ZERO)
+                || (theta >= end && omega >= R::ZERO && acc > R::ZERO)
         };
         if at_stop(x[X_ANGLE], vx, ax, &p.x) {
             ax = R::ZERO;
@@ -380,8 +381,10 @@ mod tests {
 
     #[test]
     fn static_friction_holds_the_axis_below_breakaway_and_releases_it_above() {
-        let mut p = XyTableParams::<f64>::default();
-        p.coupling = CouplingParams { kappa_a: 0.0, kappa_v: 0.0, ripple_nm: 0.0 };
+        let p = XyTableParams::<f64> {
+            coupling: CouplingParams { kappa_a: 0.0, kappa_v: 0.0, ripple_nm: 0.0 },
+            ..Default::default()
+        };
         let table = XyTable::new(p);
         let run = |torque: f64| {
             let i = torque / p.x.kt_nm_per_a;
@@ -418,9 +421,14 @@ mod tests {
         table.derivative(0.0, &x, &u, &mut dx);
         let c = &p.coupling;
         let res = |a: &AxisParams<f64>, th: f64, w: f64, i: f64, acc: f64, acc_o: f64, w_o: f64, load: f64| {
-            a.inertia_kg_m2 * acc + a.damping_nm_s_per_rad * w + a.friction.torque(w)
-                + c.kappa_a * a.inertia_kg_m2 * acc_o + c.kappa_v * a.damping_nm_s_per_rad * w_o
-                + c.ripple_nm * th.sin() + load - a.kt_nm_per_a * i
+            a.inertia_kg_m2 * acc
+                + a.damping_nm_s_per_rad * w
+                + a.friction.torque(w)
+                + c.kappa_a * a.inertia_kg_m2 * acc_o
+                + c.kappa_v * a.damping_nm_s_per_rad * w_o
+                + c.ripple_nm * th.sin()
+                + load
+                - a.kt_nm_per_a * i
         };
         assert!(res(&p.x, x[0], x[1], x[2], dx[1], dx[4], x[4], 0.1).abs() < 1e-12);
         assert!(res(&p.y, x[3], x[4], x[5], dx[4], dx[1], x[1], -0.05).abs() < 1e-12);

@@ -1,0 +1,553 @@
+//! The scenario schema of paper A (`meta.system = "xy-table"`, SPEC §2).
+//!
+//! ```toml
+//! [meta]             name, title, paper, reproduces, system, controller
+//! [sim]              dt_s, n_sub (8), duration_s, seed, computation_delay (true)
+//! [plant.x], [plant.y]   SPEC §2.1 table + friction (eq. 4) per axis
+//! [plant.coupling]   κ_a, κ_v, T_rip
+//! [[plant.loads]]    load steps: axis, t_s, torque_nm
+//! [reference.circle] or [reference.window]        SPEC §2.4
+//! [controller]       shared settings; [controller.x], [controller.y]: α, K_s, λ
+//! ```
+//!
+//! Each axis has its own defaults (paper eq. 5 for x, eq. 6 for y), so a
+//! partial `[plant.y]` or `[controller.y]` fills the rest from y's values.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check::*, Invalid};
+use crate::scenario::{Meta, SimConfig, XySim};
+use neuroctl_core::control::rrnn_smc::{AxisControllerParams, Law};
+use neuroctl_core::plants::xy_table::{AxisParams, CouplingParams, FrictionParams, XyTableParams};
+use neuroctl_core::reference::{Circle, Contour, ContourPoint, Window};
+
+/// Which axis a per-axis section belongs to, for its defaults.
+pub trait AxisSide {
+    /// True for the y axis.
+    const Y: bool;
+}
+
+/// The x axis marker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct XAxis;
+impl AxisSide for XAxis {
+    const Y: bool = false;
+}
+
+/// The y axis marker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct YAxis;
+impl AxisSide for YAxis {
+    const Y: bool = true;
+}
+
+/// `[plant.x]` or `[plant.y]`, with that axis' defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, bound = "")]
+pub struct AxisConfig<A: AxisSide> {
+    /// K_t (N·m/A).
+    pub kt_nm_per_a: f64,
+    /// J (N·m·s²).
+    pub inertia_kg_m2: f64,
+    /// B (N·m·s/rad).
+    pub damping_nm_s_per_rad: f64,
+    /// Screw lead (mm/rev).
+    pub lead_mm: f64,
+    /// Travel (mm).
+    pub travel_mm: f64,
+    /// Torque-loop lag (ms) *(est.)*.
+    pub torque_lag_ms: f64,
+    /// Drive current limit (A): 3.96 A = 3.8 N·m.
+    pub current_limit_a: f64,
+    /// Encoder resolution at the table (µm).
+    pub encoder_um: f64,
+    /// F_c (N·m) *(est.)*.
+    pub coulomb_nm: f64,
+    /// F_s (N·m) *(est.)*.
+    pub static_nm: f64,
+    /// ω_s (rad/s) *(est.)*.
+    pub stribeck_rad_s: f64,
+    /// K_v (N·m·s/rad) *(est.)*.
+    pub viscous_nm_s_per_rad: f64,
+    /// ω_c of the smooth sign (rad/s).
+    pub smooth_sign_rad_s: f64,
+    #[serde(skip)]
+    _axis: std::marker::PhantomData<A>,
+}
+
+impl<A: AxisSide> Default for AxisConfig<A> {
+    fn default() -> Self {
+        let a = if A::Y { AxisParams::<f64>::paper_y() } else { AxisParams::<f64>::paper_x() };
+        Self::from_params(&a)
+    }
+}
+
+impl<A: AxisSide> AxisConfig<A> {
+    fn from_params(a: &AxisParams<f64>) -> Self {
+        Self {
+            kt_nm_per_a: a.kt_nm_per_a,
+            inertia_kg_m2: a.inertia_kg_m2,
+            damping_nm_s_per_rad: a.damping_nm_s_per_rad,
+            lead_mm: a.lead_m * 1e3,
+            travel_mm: a.travel_m * 1e3,
+            torque_lag_ms: a.torque_lag_s * 1e3,
+            current_limit_a: 3.8 / a.kt_nm_per_a,
+            encoder_um: 1.0,
+            coulomb_nm: a.friction.coulomb_nm,
+            static_nm: a.friction.static_nm,
+            stribeck_rad_s: a.friction.stribeck_rad_s,
+            viscous_nm_s_per_rad: a.friction.viscous_nm_s_per_rad,
+            smooth_sign_rad_s: a.friction.smooth_sign_rad_s,
+            _axis: std::marker::PhantomData,
+        }
+    }
+
+    /// The core axis parameters (SI).
+    pub fn params(&self) -> AxisParams<f64> {
+        AxisParams {
+            kt_nm_per_a: self.kt_nm_per_a,
+            inertia_kg_m2: self.inertia_kg_m2,
+            damping_nm_s_per_rad: self.damping_nm_s_per_rad,
+            lead_m: self.lead_mm * 1e-3,
+            travel_m: self.travel_mm * 1e-3,
+            torque_lag_s: self.torque_lag_ms * 1e-3,
+            friction: FrictionParams {
+                coulomb_nm: self.coulomb_nm,
+                static_nm: self.static_nm,
+                stribeck_rad_s: self.stribeck_rad_s,
+                viscous_nm_s_per_rad: self.viscous_nm_s_per_rad,
+                smooth_sign_rad_s: self.smooth_sign_rad_s,
+            },
+        }
+    }
+
+    /// Motor angle of one encoder count (rad).
+    pub fn encoder_rad(&self) -> f64 {
+        self.encoder_um * 1e-6 * 2.0 * std::f64::consts::PI / (self.lead_mm * 1e-3)
+    }
+
+    fn validate(&self, axis: &str) -> Result<(), Invalid> {
+        let k = |f: &str| format!("plant.{axis}.{f}");
+        positive(&k("kt_nm_per_a"), self.kt_nm_per_a)?;
+        positive(&k("inertia_kg_m2"), self.inertia_kg_m2)?;
+        range(&k("damping_nm_s_per_rad"), self.damping_nm_s_per_rad, 0.0, 1e3)?;
+        range(&k("lead_mm"), self.lead_mm, 0.1, 100.0)?;
+        range(&k("travel_mm"), self.travel_mm, 1.0, 1e4)?;
+        range(&k("torque_lag_ms"), self.torque_lag_ms, 0.0, 100.0)?;
+        positive(&k("current_limit_a"), self.current_limit_a)?;
+        range(&k("encoder_um"), self.encoder_um, 0.0, 1e3)?;
+        range(&k("coulomb_nm"), self.coulomb_nm, 0.0, 100.0)?;
+        range(&k("static_nm"), self.static_nm, 0.0, 100.0)?;
+        positive(&k("stribeck_rad_s"), self.stribeck_rad_s)?;
+        range(&k("viscous_nm_s_per_rad"), self.viscous_nm_s_per_rad, 0.0, 100.0)?;
+        positive(&k("smooth_sign_rad_s"), self.smooth_sign_rad_s)
+    }
+}
+
+/// `[plant.coupling]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CouplingConfig {
+    /// κ_a.
+    pub kappa_a: f64,
+    /// κ_v.
+    pub kappa_v: f64,
+    /// T_rip (N·m).
+    pub ripple_nm: f64,
+}
+
+impl Default for CouplingConfig {
+    fn default() -> Self {
+        let c = CouplingParams::<f64>::default();
+        Self { kappa_a: c.kappa_a, kappa_v: c.kappa_v, ripple_nm: c.ripple_nm }
+    }
+}
+
+/// Which axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// x.
+    X,
+    /// y.
+    Y,
+}
+
+/// One `[[plant.loads]]` entry: a load-torque step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadStep {
+    /// The axis it acts on.
+    pub axis: Axis,
+    /// When it starts (s).
+    pub t_s: f64,
+    /// The torque added from then on (N·m).
+    pub torque_nm: f64,
+}
+
+/// `[plant]`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct XyPlantConfig {
+    /// The x axis.
+    pub x: AxisConfig<XAxis>,
+    /// The y axis.
+    pub y: AxisConfig<YAxis>,
+    /// Coupling.
+    pub coupling: CouplingConfig,
+    /// Load steps T_ext(t).
+    pub loads: Vec<LoadStep>,
+}
+
+impl XyPlantConfig {
+    /// The core plant parameters.
+    pub fn params(&self) -> XyTableParams<f64> {
+        XyTableParams {
+            x: self.x.params(),
+            y: self.y.params(),
+            coupling: CouplingParams {
+                kappa_a: self.coupling.kappa_a,
+                kappa_v: self.coupling.kappa_v,
+                ripple_nm: self.coupling.ripple_nm,
+            },
+        }
+    }
+
+    /// T_ext on both axes at time t (N·m).
+    pub fn loads_at(&self, t: f64) -> [f64; 2] {
+        let mut out = [0.0; 2];
+        for l in &self.loads {
+            if t >= l.t_s {
+                out[l.axis as usize] += l.torque_nm;
+            }
+        }
+        out
+    }
+}
+
+/// `[reference.circle]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CircleConfig {
+    /// R (mm).
+    pub radius_mm: f64,
+    /// ω_c (rad/s).
+    pub omega_rad_s: f64,
+    /// Turns.
+    pub turns: f64,
+    /// Centre on the table (mm).
+    pub centre_mm: [f64; 2],
+}
+
+impl Default for CircleConfig {
+    fn default() -> Self {
+        Self { radius_mm: 20.0, omega_rad_s: 0.5, turns: 2.0, centre_mm: [107.5, 59.0] }
+    }
+}
+
+/// `[reference.window]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindowConfig {
+    /// t (s).
+    pub segment_time_s: f64,
+    /// L (mm).
+    pub length_mm: f64,
+    /// Cycles.
+    pub cycles: f64,
+    /// The window's first point on the table (mm).
+    pub origin_mm: [f64; 2],
+}
+
+impl Default for WindowConfig {
+    fn default() -> Self {
+        let l = 20.0;
+        let rw = l / std::f64::consts::PI;
+        // Centred in the travel: the window spans x ∈ [0, 2R_w + 2L], y ∈ ±(L + R_w).
+        Self { segment_time_s: 2.0, length_mm: l, cycles: 1.0, origin_mm: [107.5 - (rw + l), 59.0] }
+    }
+}
+
+/// `[reference]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub enum XyReference {
+    /// Circle.
+    Circle(CircleConfig),
+    /// Window.
+    Window(WindowConfig),
+}
+
+/// A contour placed on the table.
+#[derive(Debug, Clone, Copy)]
+pub enum PlacedContour {
+    /// Circle about its centre.
+    Circle(Circle<f64>, [f64; 2]),
+    /// Window from its origin.
+    Window(Window<f64>, [f64; 2]),
+}
+
+impl PlacedContour {
+    /// Table position (m), velocity and acceleration at t.
+    pub fn at(&self, t: f64) -> ContourPoint<f64> {
+        let (mut p, o) = match self {
+            PlacedContour::Circle(c, o) => (c.at(t), *o),
+            PlacedContour::Window(w, o) => (w.at(t), *o),
+        };
+        p.pos[0] += o[0];
+        p.pos[1] += o[1];
+        p
+    }
+
+    /// When the contour ends (s).
+    pub fn duration(&self) -> f64 {
+        match self {
+            PlacedContour::Circle(c, _) => c.duration(),
+            PlacedContour::Window(w, _) => w.duration(),
+        }
+    }
+}
+
+impl XyReference {
+    /// The contour in SI, placed on the table.
+    pub fn contour(&self) -> PlacedContour {
+        match self {
+            XyReference::Circle(c) => PlacedContour::Circle(
+                Circle { radius_m: c.radius_mm * 1e-3, omega_rad_s: c.omega_rad_s, turns: c.turns },
+                [c.centre_mm[0] * 1e-3, c.centre_mm[1] * 1e-3],
+            ),
+            XyReference::Window(w) => PlacedContour::Window(
+                Window { segment_time_s: w.segment_time_s, length_m: w.length_mm * 1e-3, cycles: w.cycles },
+                [w.origin_mm[0] * 1e-3, w.origin_mm[1] * 1e-3],
+            ),
+        }
+    }
+
+    /// Bounding box (mm): [[x_min, x_max], [y_min, y_max]].
+    pub fn bounds_mm(&self) -> [[f64; 2]; 2] {
+        match self {
+            XyReference::Circle(c) => [
+                [c.centre_mm[0] - c.radius_mm, c.centre_mm[0] + c.radius_mm],
+                [c.centre_mm[1] - c.radius_mm, c.centre_mm[1] + c.radius_mm],
+            ],
+            XyReference::Window(w) => {
+                let rw = w.length_mm / std::f64::consts::PI;
+                [
+                    [w.origin_mm[0], w.origin_mm[0] + 2.0 * (rw + w.length_mm)],
+                    [w.origin_mm[1] - (rw + w.length_mm), w.origin_mm[1] + (rw + w.length_mm)],
+                ]
+            }
+        }
+    }
+}
+
+/// Which rates the network uses (SPEC §2.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RateSet {
+    /// The per-axis α of `[controller.x]`, `[controller.y]` (the paper's RRNN rates).
+    Paper,
+    /// The paper's separate RNN-baseline rates η = (2.1, 4.0, 4.0, 0.7, 2.0), both axes.
+    RnnBaseline,
+}
+
+/// The paper's RNN-baseline rates.
+pub const RNN_BASELINE_RATES: [f64; 5] = [2.1, 4.0, 4.0, 0.7, 2.0];
+
+/// `[controller.x]` / `[controller.y]`, with that axis' paper values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, bound = "")]
+pub struct AxisControllerConfig<A: AxisSide> {
+    /// α1 … α5.
+    pub alpha: [f64; 5],
+    /// K_s (A per rad/s).
+    pub ks: f64,
+    /// λ (1/s).
+    pub lambda_per_s: f64,
+    #[serde(skip)]
+    _axis: std::marker::PhantomData<A>,
+}
+
+impl<A: AxisSide> Default for AxisControllerConfig<A> {
+    fn default() -> Self {
+        let (alpha, ks, lambda_per_s) = if A::Y {
+            ([0.75, 0.005, 0.001, 0.001, 0.21], 0.75, 90.0)
+        } else {
+            ([0.9, 0.007, 0.001, 0.01, 0.02], 0.55, 60.0)
+        };
+        Self { alpha, ks, lambda_per_s, _axis: std::marker::PhantomData }
+    }
+}
+
+/// `[controller]` for paper A.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct XyControllerConfig {
+    /// Which rate set the network uses.
+    pub rate_set: RateSet,
+    /// Read the rates per sample instead of per second.
+    pub per_sample_rates: bool,
+    /// Encoder-velocity filter cutoff (Hz) *(est.)*.
+    pub velocity_filter_hz: f64,
+    /// δ_min.
+    pub delta_min: f64,
+    /// r_max.
+    pub r_max: f64,
+    /// e_scale as table travel (µm) *(est.)*.
+    pub e_scale_um: f64,
+    /// ė_scale as table speed (mm/s) *(est.)*.
+    pub edot_scale_mm_s: f64,
+    /// Add the nominal-model computed-torque feedforward (eq. 19).
+    pub model_feedforward: bool,
+    /// The x axis.
+    pub x: AxisControllerConfig<XAxis>,
+    /// The y axis.
+    pub y: AxisControllerConfig<YAxis>,
+}
+
+impl Default for XyControllerConfig {
+    fn default() -> Self {
+        Self {
+            rate_set: RateSet::Paper,
+            per_sample_rates: false,
+            velocity_filter_hz: 100.0,
+            delta_min: 0.05,
+            r_max: 1.0,
+            e_scale_um: 10.0,
+            edot_scale_mm_s: 1.0,
+            model_feedforward: false,
+            x: AxisControllerConfig::default(),
+            y: AxisControllerConfig::default(),
+        }
+    }
+}
+
+/// A paper A scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct XyScenario {
+    /// `[meta]`.
+    pub meta: Meta,
+    /// `[sim]`.
+    #[serde(default)]
+    pub sim: SimConfig<XySim>,
+    /// `[plant]`.
+    #[serde(default)]
+    pub plant: XyPlantConfig,
+    /// `[reference]`.
+    pub reference: XyReference,
+    /// `[controller]`.
+    #[serde(default)]
+    pub controller: XyControllerConfig,
+}
+
+impl XyScenario {
+    /// The core parameters of axis `axis` (0 = x, 1 = y) for controller `law`.
+    /// The nominal model (A_n, B_n) is the paper's eq. (5)/(6), not the
+    /// scenario's (possibly varied) plant.
+    pub fn axis_controller(&self, axis: usize, law: Law) -> AxisControllerParams<f64> {
+        let c = &self.controller;
+        let (alpha, ks, lambda, nominal, lead) = if axis == 0 {
+            (c.x.alpha, c.x.ks, c.x.lambda_per_s, AxisParams::<f64>::paper_x(), self.plant.x.lead_mm * 1e-3)
+        } else {
+            (c.y.alpha, c.y.ks, c.y.lambda_per_s, AxisParams::<f64>::paper_y(), self.plant.y.lead_mm * 1e-3)
+        };
+        let alpha = match c.rate_set {
+            RateSet::Paper => alpha,
+            RateSet::RnnBaseline => RNN_BASELINE_RATES,
+        };
+        let limit = if axis == 0 { self.plant.x.current_limit_a } else { self.plant.y.current_limit_a };
+        let rad_per_m = 2.0 * std::f64::consts::PI / lead;
+        AxisControllerParams {
+            dt_s: self.sim.dt_s,
+            law,
+            lambda_per_s: lambda,
+            ks,
+            alpha,
+            per_sample_rates: c.per_sample_rates,
+            e_scale_rad: c.e_scale_um * 1e-6 * rad_per_m,
+            edot_scale_rad_s: c.edot_scale_mm_s * 1e-3 * rad_per_m,
+            u_max_a: limit,
+            delta_min: c.delta_min,
+            r_max: c.r_max,
+            velocity_filter_hz: c.velocity_filter_hz,
+            model_feedforward: c.model_feedforward,
+            a_n: nominal.a_n(),
+            b_n: nominal.b_n(),
+        }
+    }
+
+    /// Checks every value.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        self.sim.validate()?;
+        let p = &self.plant;
+        p.x.validate("x")?;
+        p.y.validate("y")?;
+        range("plant.coupling.kappa_a", p.coupling.kappa_a, -0.9, 0.9)?;
+        range("plant.coupling.kappa_v", p.coupling.kappa_v, -10.0, 10.0)?;
+        range("plant.coupling.ripple_nm", p.coupling.ripple_nm, 0.0, 100.0)?;
+        for (i, l) in p.loads.iter().enumerate() {
+            range(&format!("plant.loads[{i}].t_s"), l.t_s, 0.0, 1e5)?;
+            range(&format!("plant.loads[{i}].torque_nm"), l.torque_nm, -100.0, 100.0)?;
+        }
+        let travel = [p.x.travel_mm, p.y.travel_mm];
+        match &self.reference {
+            XyReference::Circle(c) => {
+                positive("reference.circle.radius_mm", c.radius_mm)?;
+                positive("reference.circle.omega_rad_s", c.omega_rad_s)?;
+                positive("reference.circle.turns", c.turns)?;
+                finite("reference.circle.centre_mm", c.centre_mm[0])?;
+                finite("reference.circle.centre_mm", c.centre_mm[1])?;
+            }
+            XyReference::Window(w) => {
+                positive("reference.window.segment_time_s", w.segment_time_s)?;
+                positive("reference.window.length_mm", w.length_mm)?;
+                positive("reference.window.cycles", w.cycles)?;
+                finite("reference.window.origin_mm", w.origin_mm[0])?;
+                finite("reference.window.origin_mm", w.origin_mm[1])?;
+            }
+        }
+        let b = self.reference.bounds_mm();
+        for (axis, (bounds, t)) in b.iter().zip(travel).enumerate() {
+            if bounds[0] < 0.0 || bounds[1] > t {
+                let name = ["x", "y"][axis];
+                return Err(Invalid::text(
+                    "reference",
+                    &format!("{name} ∈ [{:.3}, {:.3}] mm", bounds[0], bounds[1]),
+                    &format!("must stay inside the {name} travel 0 .. {t} mm (plant.{name}.travel_mm)"),
+                ));
+            }
+        }
+        let c = &self.controller;
+        for (axis, (alpha, ks, lambda)) in
+            [("x", (c.x.alpha, c.x.ks, c.x.lambda_per_s)), ("y", (c.y.alpha, c.y.ks, c.y.lambda_per_s))]
+        {
+            for a in alpha {
+                range(&format!("controller.{axis}.alpha"), a, 0.0, 1e6)?;
+            }
+            range(&format!("controller.{axis}.ks"), ks, 0.0, 1e4)?;
+            range(&format!("controller.{axis}.lambda_per_s"), lambda, 0.0, 1e4)?;
+        }
+        let nyq = 0.5 / self.sim.dt_s;
+        positive("controller.velocity_filter_hz", c.velocity_filter_hz)?;
+        if c.velocity_filter_hz >= nyq {
+            return Err(Invalid::new(
+                "controller.velocity_filter_hz",
+                c.velocity_filter_hz,
+                &format!("must be below the Nyquist frequency {nyq} Hz"),
+            ));
+        }
+        positive("controller.delta_min", c.delta_min)?;
+        range("controller.r_max", c.r_max, 0.0, 1e3)?;
+        positive("controller.e_scale_um", c.e_scale_um)?;
+        positive("controller.edot_scale_mm_s", c.edot_scale_mm_s)?;
+        let params = self.plant.params();
+        params.validate().map_err(|e| Invalid::text("plant", "", &format!("rejected by the plant model: {e}")))?;
+        for axis in 0..2 {
+            self.axis_controller(axis, Law::RrnnSmc)
+                .validate()
+                .map_err(|e| Invalid::text("controller", "", &format!("rejected by the controller: {e}")))?;
+        }
+        Ok(())
+    }
+}
