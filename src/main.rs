@@ -46,6 +46,22 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Run every paper experiment with each of its controllers, in parallel,
+    /// and write results.json, traces, figures and the report.
+    Reproduce {
+        /// Output directory.
+        #[arg(long, default_value = "neuroctl-out")]
+        out: PathBuf,
+        /// Which paper: a, b or all.
+        #[arg(long, default_value = "all", value_parser = ["a", "b", "all"])]
+        paper: String,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Shortened scenarios (smoke tests): same files, smaller numbers.
+        #[arg(long)]
+        quick: bool,
+    },
     /// Run one experiment; write DIR/result.json and DIR/trace.csv.
     Run {
         /// A built-in scenario name or a TOML file.
@@ -68,17 +84,19 @@ enum Command {
     },
 }
 
+mod reproduce;
+
 /// An error with its exit code.
-struct Failure {
+pub(crate) struct Failure {
     code: u8,
     error: anyhow::Error,
 }
 
-fn bad_input(e: impl Into<anyhow::Error>) -> Failure {
+pub(crate) fn bad_input(e: impl Into<anyhow::Error>) -> Failure {
     Failure { code: 2, error: e.into() }
 }
 
-fn internal(e: impl Into<anyhow::Error>) -> Failure {
+pub(crate) fn internal(e: impl Into<anyhow::Error>) -> Failure {
     Failure { code: 1, error: e.into() }
 }
 
@@ -112,6 +130,7 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             print!("{}", s.to_toml());
             Ok(0)
         }
+        Command::Reproduce { out, paper, jobs, quick } => reproduce::run(&out, &paper, jobs, quick),
         Command::Design { scenario, set } => {
             let ov = parse_overrides(&set)?;
             let s = load(&scenario, &ov).map_err(bad_input)?;
@@ -160,7 +179,7 @@ fn list() {
     }
 }
 
-fn write_outputs(dir: &Path, result: &RunResult, trace: &neuroctl_sim::Trace) -> anyhow::Result<()> {
+pub(crate) fn write_outputs(dir: &Path, result: &RunResult, trace: &neuroctl_sim::Trace) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let json = serde_json::to_string_pretty(result).context("serializing result.json")?;
     let trace_path = dir.join("trace.csv");

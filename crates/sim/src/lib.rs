@@ -12,6 +12,7 @@
 //! - [`run`]: scenario + controller → `result.json` + trace.
 #![deny(missing_docs)]
 
+pub mod batch;
 pub mod builtin;
 pub mod design;
 pub mod error;

@@ -1,0 +1,282 @@
+//! Figures: line plots with titled panels, axis labels with units and
+//! legends, rendered by `plotters` to SVG (inline in the HTML report) and PNG
+//! (for the Markdown report). Text is drawn with DejaVu Sans from the `dejavu`
+//! crate through `ab_glyph`: no system font library is involved.
+//!
+//! Long traces are decimated for drawing by keeping, per pixel-sized bucket,
+//! the first, minimum and maximum points, so the envelope of fast signals
+//! (chatter, noise) is preserved.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Pixel size of every figure.
+pub const FIGURE_SIZE: (u32, u32) = (960, 720);
+
+/// One line.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// x values.
+    pub x: Vec<f64>,
+    /// y values.
+    pub y: Vec<f64>,
+    /// Colour index into the palette.
+    pub color: usize,
+    /// Dashed (references).
+    pub dashed: bool,
+}
+
+/// One panel (a chart).
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Panel caption.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+    /// Use the same scale on both axes (contour plots).
+    pub equal_aspect: bool,
+}
+
+/// A figure: a title naming the paper figure it regenerates, and panels
+/// stacked vertically.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File stem, e.g. `b-fig10-position`.
+    pub name: String,
+    /// Title, e.g. "Paper B Fig. 10 — positioning: gap".
+    pub title: String,
+    /// The panels, top to bottom (or, with `contour_left`, the first on the
+    /// left and the rest stacked on the right).
+    pub panels: Vec<Panel>,
+    /// Put the first panel (a contour) in the left half.
+    pub contour_left: bool,
+}
+
+/// Colour-blind-safe palette (Okabe–Ito).
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+];
+
+static FONTS: Once = Once::new();
+
+/// Registers DejaVu Sans as "sans-serif" for the bitmap backend.
+pub fn register_fonts() {
+    FONTS.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// Decimates to about `buckets` buckets, keeping first/min/max per bucket.
+pub fn decimate(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len());
+    if n <= 3 * buckets || buckets == 0 {
+        return x.iter().zip(y).take(n).map(|(a, b)| (*a, *b)).collect();
+    }
+    let mut out = Vec::with_capacity(3 * buckets + 1);
+    let per = n.div_ceil(buckets);
+    for start in (0..n).step_by(per) {
+        let end = (start + per).min(n);
+        let (mut imin, mut imax) = (start, start);
+        for i in start..end {
+            if y[i] < y[imin] {
+                imin = i;
+            }
+            if y[i] > y[imax] {
+                imax = i;
+            }
+        }
+        let mut idx = [start, imin, imax];
+        idx.sort_unstable();
+        for (k, i) in idx.iter().enumerate() {
+            if k == 0 || *i != idx[k - 1] {
+                out.push((x[*i], y[*i]));
+            }
+        }
+    }
+    out.push((x[n - 1], y[n - 1]));
+    out
+}
+
+/// Data ranges for a panel drawn in a plot area of `plot_px` pixels.
+fn bounds(panel: &Panel, plot_px: (f64, f64)) -> ((f64, f64), (f64, f64)) {
+    let mut xr = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut yr = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &panel.series {
+        for (&x, &y) in s.x.iter().zip(&s.y) {
+            if x.is_finite() && y.is_finite() {
+                xr = (xr.0.min(x), xr.1.max(x));
+                yr = (yr.0.min(y), yr.1.max(y));
+            }
+        }
+    }
+    let fix = |r: (f64, f64)| {
+        if !r.0.is_finite() {
+            (0.0, 1.0)
+        } else if r.1 - r.0 <= f64::EPSILON * r.0.abs().max(1.0) {
+            (r.0 - 0.5 * r.0.abs().max(1e-3), r.1 + 0.5 * r.1.abs().max(1e-3))
+        } else {
+            r
+        }
+    };
+    let (xr, mut yr) = (fix(xr), fix(yr));
+    let pad = 0.05 * (yr.1 - yr.0);
+    yr = (yr.0 - pad, yr.1 + pad);
+    if panel.equal_aspect {
+        // Same data units per pixel on both axes.
+        let (cx, cy) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
+        let per_px = ((xr.1 - xr.0) / plot_px.0).max((yr.1 - yr.0) / plot_px.1) * 1.05;
+        let (hx, hy) = (0.5 * per_px * plot_px.0, 0.5 * per_px * plot_px.1);
+        return ((cx - hx, cx + hx), (cy - hy, cy + hy));
+    }
+    (xr, yr)
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    register_fonts();
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let body = root.titled(&fig.title, ("sans-serif", 22).into_font().style(FontStyle::Bold)).map_err(e)?;
+    let areas: Vec<DrawingArea<DB, Shift>> = if fig.contour_left && fig.panels.len() > 1 {
+        let (w, _) = body.dim_in_pixel();
+        let (left, right) = body.split_horizontally(w * 9 / 20);
+        let mut v = vec![left];
+        v.extend(right.split_evenly((fig.panels.len() - 1, 1)));
+        v
+    } else {
+        body.split_evenly((fig.panels.len().max(1), 1))
+    };
+    for (area, panel) in areas.iter().zip(&fig.panels) {
+        let (w, h) = area.dim_in_pixel();
+        // Plot area: the panel less the label areas, margins and caption.
+        let plot_px = ((w as f64 - 72.0 - 16.0).max(1.0), (h as f64 - 40.0 - 16.0 - 24.0).max(1.0));
+        let (xr, yr) = bounds(panel, plot_px);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(40)
+            .y_label_area_size(72)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(panel.x_label.as_str())
+            .y_desc(panel.y_label.as_str())
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(e)?;
+        for s in &panel.series {
+            let color = PALETTE[s.color % PALETTE.len()];
+            let pts = decimate(&s.x, &s.y, 1500);
+            let style = color.stroke_width(if s.dashed { 2 } else { 1 });
+            let anno = if s.dashed {
+                chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)).map_err(e)?
+            } else {
+                chart.draw_series(LineSeries::new(pts, style)).map_err(e)?
+            };
+            anno.label(s.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(("sans-serif", 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// The figure as an SVG document.
+pub fn render_svg(fig: &Figure) -> Result<String, String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, FIGURE_SIZE).into_drawing_area();
+        draw(root, fig)?;
+    }
+    Ok(s)
+}
+
+/// Renders the figure as a PNG at `path` (written to a temporary sibling
+/// with a `.png` name, then renamed: atomic).
+pub fn render_png(fig: &Figure, path: &Path) -> Result<(), String> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".tmp-{}-{name}", std::process::id()));
+    let result = (|| {
+        let root = BitMapBackend::new(&tmp, FIGURE_SIZE).into_drawing_area();
+        draw(root, fig)?;
+        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_the_envelope_and_the_ends() {
+        let x: Vec<f64> = (0..100_000).map(|k| k as f64).collect();
+        let y: Vec<f64> = x.iter().map(|t| if (*t as usize) % 1000 == 500 { 10.0 } else { (t * 0.01).sin() }).collect();
+        let d = decimate(&x, &y, 200);
+        assert!(d.len() <= 3 * 200 + 2);
+        assert_eq!(d.first().unwrap().0, 0.0);
+        assert_eq!(d.last().unwrap().0, 99_999.0);
+        // Every spike survives.
+        assert_eq!(d.iter().filter(|p| p.1 == 10.0).count(), 100);
+        // Short series pass through.
+        assert_eq!(decimate(&x[..10], &y[..10], 200).len(), 10);
+    }
+
+    #[test]
+    fn svg_has_the_title_axis_labels_and_legend() {
+        let fig = Figure {
+            name: "t".into(),
+            title: "Paper B Fig. 10 — test".into(),
+            panels: vec![Panel {
+                title: "panel".into(),
+                x_label: "time (s)".into(),
+                y_label: "gap (mm)".into(),
+                series: vec![Series {
+                    label: "reference".into(),
+                    x: vec![0.0, 1.0],
+                    y: vec![1.0, 2.0],
+                    color: 0,
+                    dashed: true,
+                }],
+                equal_aspect: false,
+            }],
+            contour_left: false,
+        };
+        let svg = render_svg(&fig).unwrap();
+        for needle in ["Paper B Fig. 10", "time (s)", "gap (mm)", "reference"] {
+            assert!(svg.contains(needle), "{needle}");
+        }
+    }
+}

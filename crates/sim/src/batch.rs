@@ -1,0 +1,125 @@
+//! Many experiments at once, in parallel (rayon), in a fixed order: the
+//! results do not depend on the thread count because every run owns its
+//! generator, seeded from its scenario.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::run::{run, RunError, RunResult};
+use crate::scenario::Scenario;
+use crate::trace::Trace;
+
+/// Which paper's experiments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Paper {
+    /// Paper A (X-Y table).
+    A,
+    /// Paper B (maglev).
+    B,
+    /// Both.
+    All,
+}
+
+/// One experiment to run.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// The scenario, resolved.
+    pub scenario: Scenario,
+    /// The controller.
+    pub controller: String,
+}
+
+/// One finished experiment.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// The scenario it ran.
+    pub scenario: Scenario,
+    /// Its `result.json` object.
+    pub result: RunResult,
+    /// Its trace.
+    pub trace: Trace,
+    /// Wall time of the run (s).
+    pub wall_s: f64,
+}
+
+/// The papers' experiments and their controllers (issue 4's list).
+pub const PAPER_A: [(&str, &[&str]); 3] = [
+    ("xy-circle", &["rrnn-smc", "rnn", "smc-pid"]),
+    ("xy-window", &["rrnn-smc", "rnn", "smc-pid"]),
+    ("xy-window-disturbed", &["rrnn-smc", "rnn", "smc-pid"]),
+];
+
+/// Paper B's experiments and controllers.
+pub const PAPER_B: [(&str, &[&str]); 3] = [
+    ("maglev-positioning", &["rbf-pid", "pid"]),
+    ("maglev-sine-1hz", &["rbf-pid", "pid"]),
+    ("maglev-sine-10hz", &["rbf-pid", "pid"]),
+];
+
+/// `--set` overrides that shorten a scenario for smoke tests (`--quick`):
+/// every metric window still exists, the runs just hold shorter.
+pub fn quick_overrides(name: &str) -> Vec<(String, String)> {
+    let pairs: &[(&str, &str)] = match name {
+        "maglev-positioning" => &[
+            ("reference.positioning.hold_s", "2.2"),
+            ("reference.positioning.ramp_s", "0.3"),
+            ("reference.positioning.descent_s", "1.0"),
+            ("metrics.settle_window_s", "1.0"),
+            ("sim.duration_s", "19.5"),
+        ],
+        "maglev-sine-1hz" | "maglev-sine-10hz" => &[("sim.duration_s", "4.0"), ("metrics.settle_s", "1.0")],
+        n if n.starts_with("xy-") => &[("sim.duration_s", "2.0")],
+        _ => &[],
+    };
+    pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+}
+
+/// The jobs of `paper`, in report order, loaded from the built-ins.
+pub fn paper_jobs(paper: Paper, quick: bool, extra: &[(String, String)]) -> Result<Vec<Job>, crate::ScenarioError> {
+    let mut list: Vec<(&str, &[&str])> = Vec::new();
+    if paper != Paper::B {
+        list.extend(PAPER_A);
+    }
+    if paper != Paper::A {
+        list.extend(PAPER_B);
+    }
+    let mut jobs = Vec::new();
+    for (name, controllers) in list {
+        let mut ov = if quick { quick_overrides(name) } else { Vec::new() };
+        ov.extend_from_slice(extra);
+        let scenario = crate::load(name, &ov)?;
+        for c in controllers {
+            jobs.push(Job { scenario: scenario.clone(), controller: c.to_string() });
+        }
+    }
+    Ok(jobs)
+}
+
+/// Runs `jobs` on `threads` threads (0: rayon's default); `on_done` is called
+/// from the worker threads as each finishes, with the count finished so far.
+/// The returned experiments are in the order of `jobs`.
+pub fn run_all<F>(jobs: &[Job], threads: usize, on_done: F) -> Result<Vec<Experiment>, RunError>
+where
+    F: Fn(&Experiment, usize) + Sync,
+{
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
+    let done = AtomicUsize::new(0);
+    pool.install(|| {
+        jobs.par_iter()
+            .map(|job| {
+                let started = Instant::now();
+                let (result, trace) = run(&job.scenario, Some(&job.controller))?;
+                let e = Experiment {
+                    scenario: job.scenario.clone(),
+                    result,
+                    trace,
+                    wall_s: started.elapsed().as_secs_f64(),
+                };
+                on_done(&e, done.fetch_add(1, Ordering::SeqCst) + 1);
+                Ok(e)
+            })
+            .collect()
+    })
+}

@@ -1,0 +1,111 @@
+//! `neuroctl reproduce`: every paper experiment × controller, in parallel,
+//! then results.json, traces, figures and the report — all written
+//! atomically, the report last.
+
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{anyhow, Context};
+use neuroctl_sim::batch::{paper_jobs, run_all, Experiment, Paper};
+use neuroctl_sim::io::write_atomic;
+
+use crate::{bad_input, internal, Failure};
+
+/// The file stem of an experiment's trace.
+pub fn trace_name(e: &Experiment) -> String {
+    format!("{}--{}", e.result.scenario, e.result.controller)
+}
+
+pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<u8, Failure> {
+    let started = Instant::now();
+    let which = match paper {
+        "a" => Paper::A,
+        "b" => Paper::B,
+        _ => Paper::All,
+    };
+    let list = paper_jobs(which, quick, &[]).map_err(bad_input)?;
+    if jobs == Some(0) {
+        return Err(bad_input(anyhow!("--jobs must be at least 1")));
+    }
+    let threads = jobs.unwrap_or(0);
+    let traces = out.join("traces");
+    std::fs::create_dir_all(&traces)
+        .with_context(|| format!("cannot create {}", traces.display()))
+        .map_err(internal)?;
+
+    let total = list.len();
+    let tty = std::io::stderr().is_terminal();
+    let bar = tty.then(|| {
+        let b = indicatif::ProgressBar::new(total as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}")
+                .expect("a valid template"),
+        );
+        b
+    });
+    let write_error = Mutex::new(None::<anyhow::Error>);
+    let experiments = run_all(&list, threads, |e, done| {
+        // Each trace is written as soon as its run finishes: an interrupted
+        // reproduce keeps every finished trace.
+        let path = traces.join(format!("{}.csv", trace_name(e)));
+        if let Err(err) = write_atomic(&path, |w| e.trace.write_csv(w).map_err(std::io::Error::other)) {
+            write_error.lock().expect("lock").get_or_insert(anyhow!("cannot write {}: {err}", path.display()));
+        }
+        let line = format!("{} {} {} ({:.2} s)", e.result.scenario, e.result.controller, e.result.status, e.wall_s);
+        match &bar {
+            Some(b) => {
+                b.set_message(line);
+                b.inc(1);
+            }
+            None => eprintln!("[{done}/{total}] {line}"),
+        }
+    })
+    .map_err(internal)?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if let Some(err) = write_error.into_inner().expect("lock") {
+        return Err(internal(err));
+    }
+
+    let results: Vec<_> = experiments.iter().map(|e| &e.result).collect();
+    let json = serde_json::to_string_pretty(&serde_json::json!({ "experiments": results }))
+        .context("serializing results.json")
+        .map_err(internal)?;
+    let mut seeds: Vec<String> =
+        experiments.iter().map(|e| format!("{}={}", e.result.scenario, e.result.seed)).collect();
+    seeds.dedup();
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let provenance = neuroctl_report::Provenance {
+        command,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        seeds: seeds.join(", "),
+        wall_s: started.elapsed().as_secs_f64(),
+        quick,
+    };
+    let report = neuroctl_report::build(&experiments, provenance);
+    neuroctl_report::write(out, &report).map_err(|e| internal(anyhow!(e)))?;
+    let path = out.join("results.json");
+    write_atomic(&path, |w| {
+        w.write_all(json.as_bytes())?;
+        w.write_all(b"\n")
+    })
+    .with_context(|| format!("cannot write {}", path.display()))
+    .map_err(internal)?;
+
+    for s in &report.sections {
+        println!("{}", s.table.to_markdown());
+    }
+    let faults = experiments.iter().filter(|e| e.result.status == "fault").count();
+    println!(
+        "{} experiments ({} faulted), {} figures; wrote {}/results.json, report.html, report.md, traces/, figures/",
+        experiments.len(),
+        faults,
+        report.figures.len(),
+        out.display()
+    );
+    println!("wall time {:.2} s", started.elapsed().as_secs_f64());
+    Ok(0)
+}
