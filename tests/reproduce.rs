@@ -43,6 +43,9 @@ fn quick_reproduce_writes_results_traces_figures_and_a_self_contained_report() {
             expected.push((s.to_string(), c.to_string()));
         }
     }
+    // The paper's RNN with its own rates, as named variants.
+    expected.push(("xy-circle-rnn-rates".into(), "rnn".into()));
+    expected.push(("xy-window-rnn-rates".into(), "rnn".into()));
     expected.sort();
     assert_eq!(pairs, expected);
     for e in exps {

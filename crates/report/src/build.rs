@@ -54,6 +54,23 @@ fn cell(paper: Option<f64>, ours: Option<f64>) -> Cell {
     Cell { paper, ours, note: None }
 }
 
+use neuroctl_sim::batch::RNN_RATES_SUFFIX;
+
+/// The RNN with the paper's own RNN rates (no paper number of its own: the
+/// paper's RNN row is compared in the first row).
+fn rnn_rates_row(exps: &[Experiment]) -> Row {
+    let v = |s: &str, k: &str| metric(exps, &format!("{s}{RNN_RATES_SUFFIX}"), "rnn", k);
+    Row {
+        label: "rnn, the paper's RNN rates".into(),
+        cells: vec![
+            cell(Some(paper::TABLE1_RNN[0]), v("xy-circle", "mean_um")),
+            cell(Some(paper::TABLE1_RNN[1]), v("xy-window", "mean_um")),
+            cell(Some(paper::TABLE1_RNN[2]), v("xy-circle", "std_um")),
+            cell(Some(paper::TABLE1_RNN[3]), v("xy-window", "std_um")),
+        ],
+    }
+}
+
 /// Paper A Table 1 and the disturbed window.
 fn table1(exps: &[Experiment]) -> Option<Section> {
     find(exps, "xy-circle", "rrnn-smc")?;
@@ -70,11 +87,12 @@ fn table1(exps: &[Experiment]) -> Option<Section> {
         caption: "Table 1 (paper A) — contour error, µm".into(),
         columns: vec!["mean, circle".into(), "mean, window".into(), "std, circle".into(), "std, window".into()],
         rows: vec![
-            row("RNN / rnn", "rnn", Some(paper::TABLE1_RNN)),
+            row("RNN / rnn, RRNN rates", "rnn", Some(paper::TABLE1_RNN)),
+            rnn_rates_row(exps),
             row("RRNN sliding mode / rrnn-smc", "rrnn-smc", Some(paper::TABLE1_RRNN)),
             row("smc-pid (ablation: no network)", "smc-pid", None),
         ],
-        ratio: Some(("ratio RNN / RRNN".into(), 0, 1)),
+        ratio: Some(("ratio RNN (own rates) / RRNN".into(), 1, 2)),
     };
     let m = |s: &str, c: &str| metric(exps, s, c, "mean_um");
     let (rr, rn, sp) = (m("xy-circle", "rrnn-smc"), m("xy-circle", "rnn"), m("xy-circle", "smc-pid"));
@@ -99,13 +117,25 @@ fn table1(exps: &[Experiment]) -> Option<Section> {
             p.push_str(&format!("smc-pid ({} µm) is worse than rrnn-smc, as the paper implies. ", fmt_sig3(Some(sp))));
         }
     }
-    p.push_str(
-        "The paper's separate RNN-baseline rates (η = 2.1, 4.0, 4.0, 0.7, 2.0) are run by \
-         `neuroctl run xy-circle --controller rnn --set controller.rate_set=rnn-baseline` and roughly double our RNN's \
-         error, which is how the paper's RNN-vs-RRNN gap arises. Our window is not harder than our circle, unlike the \
-         paper's: SPEC's corrected window has constant speed through its arcs, the friction values are estimates, and \
-         the table starts on the contour at speed.",
-    );
+    let own = metric(exps, &format!("xy-circle{RNN_RATES_SUFFIX}"), "rnn", "mean_um");
+    p.push_str(&format!(
+        "With the paper's separately listed RNN rates (η = 2.1, 4.0, 4.0, 0.7, 2.0; \
+         `neuroctl run xy-circle --controller rnn --set controller.rate_set=rnn-baseline`) our rnn's circle mean is {} µm, \
+         {}× the RRNN's: that is the comparison whose ratio the table shows, and how the paper's RNN-vs-RRNN gap can \
+         arise. ",
+        fmt_sig3(own),
+        ratio(own, rr).map(|r| format!("{r:.2}")).unwrap_or_else(|| "N/A".into())
+    ));
+    let (wc, ww) = (m("xy-circle", "rrnn-smc"), m("xy-window", "rrnn-smc"));
+    if let (Some(c), Some(w)) = (wc, ww) {
+        if w < 1.2 * c {
+            p.push_str(
+                "Our window is not much harder than our circle, unlike the paper's: SPEC's corrected window has \
+                 constant speed through its arcs, the friction values are estimates, and the table starts on the \
+                 contour at speed.",
+            );
+        }
+    }
     let dist = |c: &str| metric(exps, "xy-window-disturbed", c, "mean_um");
     if let (Some(a), Some(b), Some(c)) = (dist("rrnn-smc"), dist("rnn"), dist("smc-pid")) {
         p.push_str(&format!(

@@ -6,12 +6,13 @@ use crate::build::Report;
 use crate::figures::render_svg;
 
 const CSS: &str = "
-body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1040px;margin:2rem auto;padding:0 1rem;color:#1b1b1b;line-height:1.5}
+body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1180px;margin:2rem auto;padding:0 1rem;color:#1b1b1b;line-height:1.5}
 h1{font-size:1.9rem;margin-bottom:.2rem}h2{margin-top:2.4rem;border-bottom:1px solid #ddd;padding-bottom:.2rem}
 .lede{color:#444;font-size:1.05rem}
-table.cmp{border-collapse:collapse;margin:1rem 0;font-variant-numeric:tabular-nums;font-size:.92rem}
+div.scroll{overflow-x:auto}
+table.cmp{border-collapse:collapse;margin:1rem 0;font-variant-numeric:tabular-nums;font-size:.86rem}
 table.cmp caption{text-align:left;font-weight:600;margin-bottom:.4rem}
-table.cmp th,table.cmp td{border:1px solid #d6d6d6;padding:.3rem .55rem;text-align:right}
+table.cmp th,table.cmp td{border:1px solid #d6d6d6;padding:.25rem .45rem;text-align:right}
 table.cmp thead th{background:#f3f4f6;text-align:center}
 table.cmp tbody th{text-align:left;background:#fafafa;font-weight:500}
 td.paper{color:#555}td.ours{font-weight:600;color:#0b4f8a}
@@ -26,6 +27,15 @@ pre{background:#f6f8fa;padding:.7rem;overflow-x:auto}
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Escapes prose and turns `code` spans into <code>.
+fn prose(s: &str) -> String {
+    esc(s)
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| if i % 2 == 1 { format!("<code>{part}</code>") } else { part.to_string() })
+        .collect()
 }
 
 /// Removes the XML prolog so the SVG can sit inside HTML.
@@ -55,8 +65,10 @@ pub fn to_html(r: &Report) -> Result<String, String> {
     }
     h.push_str("<h2>Tables</h2>\n");
     for s in &r.sections {
+        h.push_str("<div class=\"scroll\">");
         h.push_str(&s.table.to_html());
-        h.push_str(&format!("<p>{}</p>\n", esc(&s.paragraph)));
+        h.push_str("</div>\n");
+        h.push_str(&format!("<p>{}</p>\n", prose(&s.paragraph)));
     }
     h.push_str("<h2>Figures</h2>\n");
     for f in &r.figures {

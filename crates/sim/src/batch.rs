@@ -58,6 +58,9 @@ pub const PAPER_B: [(&str, &[&str]); 3] = [
     ("maglev-sine-10hz", &["rbf-pid", "pid"]),
 ];
 
+/// Suffix of the scenario name of the RNN-baseline-rates variants.
+pub const RNN_RATES_SUFFIX: &str = "-rnn-rates";
+
 /// `--set` overrides that shorten a scenario for smoke tests (`--quick`):
 /// every metric window still exists, the runs just hold shorter.
 pub fn quick_overrides(name: &str) -> Vec<(String, String)> {
@@ -92,6 +95,17 @@ pub fn paper_jobs(paper: Paper, quick: bool, extra: &[(String, String)]) -> Resu
         let scenario = crate::load(name, &ov)?;
         for c in controllers {
             jobs.push(Job { scenario: scenario.clone(), controller: c.to_string() });
+        }
+    }
+    if paper != Paper::B {
+        // The paper's RNN baseline with its own, separately listed rates
+        // (SPEC §2.3), as named variants of the two contours.
+        for name in ["xy-circle", "xy-window"] {
+            let mut ov = if quick { quick_overrides(name) } else { Vec::new() };
+            ov.extend_from_slice(extra);
+            ov.push(("controller.rate_set".into(), "rnn-baseline".into()));
+            ov.push(("meta.name".into(), format!("{name}{RNN_RATES_SUFFIX}")));
+            jobs.push(Job { scenario: crate::load(name, &ov)?, controller: "rnn".into() });
         }
     }
     Ok(jobs)
