@@ -445,58 +445,43 @@ fn gains_figure(exps: &[Experiment], scenario: &str, name: &str, title: &str) ->
 }
 
 fn paper_b_figures(exps: &[Experiment], out: &mut Vec<Figure>) {
-    let mut push = |name: &str, title: &str, panels: Vec<Panel>| {
+    let end10 = find(exps, "maglev-sine-10hz", "pid").and_then(|e| e.trace.time().last().copied()).unwrap_or(5.0);
+    let span10 = Some((end10 - 0.3, end10));
+    let pairs: [(&str, &str, &str, &str, Option<(f64, f64)>); 9] = [
+        ("b-fig10-position", "Paper B Fig. 10 — positioning: gap response", "maglev-positioning", "position", None),
+        ("b-fig11-error", "Paper B Fig. 11 — positioning: gap error", "maglev-positioning", "error", None),
+        ("b-fig12-current", "Paper B Fig. 12 — positioning: coil current", "maglev-positioning", "current", None),
+        ("b-fig14-position-1hz", "Paper B Fig. 14 — 1 Hz sine: gap response", "maglev-sine-1hz", "position", None),
+        ("b-fig15-error-1hz", "Paper B Fig. 15 — 1 Hz sine: gap error", "maglev-sine-1hz", "error", None),
+        ("b-fig16-current-1hz", "Paper B Fig. 16 — 1 Hz sine: coil current", "maglev-sine-1hz", "current", None),
+        (
+            "b-fig17-position-10hz",
+            "Paper B Fig. 17 — 10 Hz sine: gap response (last 0.3 s)",
+            "maglev-sine-10hz",
+            "position",
+            span10,
+        ),
+        (
+            "b-fig18-error-10hz",
+            "Paper B Fig. 18 — 10 Hz sine: gap error (last 0.3 s)",
+            "maglev-sine-10hz",
+            "error",
+            span10,
+        ),
+        (
+            "b-fig19-current-10hz",
+            "Paper B Fig. 19 — 10 Hz sine: coil current (last 0.3 s)",
+            "maglev-sine-10hz",
+            "current",
+            span10,
+        ),
+    ];
+    for (name, title, scenario, quantity, span) in pairs {
+        let panels = maglev_pair(exps, scenario, quantity, span);
         if !panels.is_empty() {
             out.push(Figure { name: name.into(), title: title.into(), panels, contour_left: false });
         }
-    };
-    push(
-        "b-fig10-position",
-        "Paper B Fig. 10 — positioning: gap response",
-        maglev_pair(exps, "maglev-positioning", "position", None),
-    );
-    push(
-        "b-fig11-error",
-        "Paper B Fig. 11 — positioning: gap error",
-        maglev_pair(exps, "maglev-positioning", "error", None),
-    );
-    push(
-        "b-fig12-current",
-        "Paper B Fig. 12 — positioning: coil current",
-        maglev_pair(exps, "maglev-positioning", "current", None),
-    );
-    let end10 = find(exps, "maglev-sine-10hz", "pid").and_then(|e| e.trace.time().last().copied()).unwrap_or(5.0);
-    let span10 = Some((end10 - 0.3, end10));
-    push(
-        "b-fig14-position-1hz",
-        "Paper B Fig. 14 — 1 Hz sine: gap response",
-        maglev_pair(exps, "maglev-sine-1hz", "position", None),
-    );
-    push(
-        "b-fig15-error-1hz",
-        "Paper B Fig. 15 — 1 Hz sine: gap error",
-        maglev_pair(exps, "maglev-sine-1hz", "error", None),
-    );
-    push(
-        "b-fig16-current-1hz",
-        "Paper B Fig. 16 — 1 Hz sine: coil current",
-        maglev_pair(exps, "maglev-sine-1hz", "current", None),
-    );
-    push(
-        "b-fig17-position-10hz",
-        "Paper B Fig. 17 — 10 Hz sine: gap response (last 0.3 s)",
-        maglev_pair(exps, "maglev-sine-10hz", "position", span10),
-    );
-    push(
-        "b-fig18-error-10hz",
-        "Paper B Fig. 18 — 10 Hz sine: gap error (last 0.3 s)",
-        maglev_pair(exps, "maglev-sine-10hz", "error", span10),
-    );
-    push(
-        "b-fig19-current-10hz",
-        "Paper B Fig. 19 — 10 Hz sine: coil current (last 0.3 s)",
-        maglev_pair(exps, "maglev-sine-10hz", "current", span10),
-    );
+    }
     for (scenario, name, title) in [
         (
             "maglev-positioning",

@@ -379,32 +379,19 @@ mod tests {
         }
     }
 
-    /// Runs the nominal plant at rest with a zero reference from an initial
-    /// angle error, exact measurement; returns (t, S, V) per sample.
-    fn run(law: Law, dt: f64, alpha_scale: f64, t_end: f64) -> [(f64, f64, f64); 3] {
-        let mut p = params(law, true, dt);
-        for a in &mut p.alpha {
-            *a *= alpha_scale;
-        }
+    /// Runs the nominal plant with a zero reference from an initial angle
+    /// error, exact measurement, for `n` samples; calls `each(k, S, c)`.
+    fn run_nominal(p: AxisControllerParams<f64>, n: usize, mut each: impl FnMut(usize, f64, &RrnnSmc<f64, 10>)) {
         let plant = Nominal { a_n: p.a_n, b_n: p.b_n };
         let mut c = RrnnSmc::<f64, 10>::new(p);
         let mut x = [-0.01, 0.0];
         let mut rk = Rk4::<f64, 2>::new();
         let r = AxisReference::default();
-        let n = (t_end / dt).round() as usize;
-        let mut out = [(0.0, 0.0, 0.0); 3];
         for k in 0..n {
             let (u, d) = c.update(&r, &AxisMeasurement { angle_rad: x[0], rate_rad_s: Some(x[1]) });
-            if k == 0 {
-                out[0] = (0.0, d.s, c.lyapunov());
-            }
-            if k == n / 2 {
-                out[1] = (k as f64 * dt, d.s, c.lyapunov());
-            }
-            out[2] = (k as f64 * dt, d.s, c.lyapunov());
-            rk.advance(&plant, k as f64 * dt, &mut x, &u, dt, 4);
+            each(k, d.s, &c);
+            rk.advance(&plant, k as f64 * p.dt_s, &mut x, &u, p.dt_s, 2);
         }
-        out
     }
 
     #[test]
@@ -413,11 +400,21 @@ mod tests {
         let dt = 1e-5;
         let p = params(Law::SmcPid, true, dt);
         let rate = p.a_n - p.b_n * p.ks;
-        let [s0, s1, _] = run(Law::SmcPid, dt, 1.0, 0.02);
-        let predicted = s0.1 * (rate * s1.0).exp();
+        let n = 2000;
+        let (mut s0, mut s1) = (0.0, 0.0);
+        run_nominal(p, n, |k, s, _| {
+            if k == 0 {
+                s0 = s;
+            }
+            if k == n / 2 {
+                s1 = s;
+            }
+        });
+        let t1 = (n / 2) as f64 * dt;
+        let predicted = s0 * (rate * t1).exp();
         // Discretization: ZOH over T and the one-sample-old S give O(|rate| T).
         let tolerance = 5.0 * (rate * dt).abs();
-        assert!(((s1.1 - predicted) / predicted).abs() < tolerance, "{} vs {predicted}", s1.1);
+        assert!(((s1 - predicted) / predicted).abs() < tolerance, "{s1} vs {predicted}");
     }
 
     #[test]
@@ -431,16 +428,10 @@ mod tests {
         for a in &mut p.alpha {
             *a *= 1000.0;
         }
-        let plant = Nominal { a_n: p.a_n, b_n: p.b_n };
-        let mut c = RrnnSmc::<f64, 10>::new(p);
-        let mut x = [-0.01, 0.0];
-        let mut rk = Rk4::<f64, 2>::new();
-        let r = AxisReference::default();
         let mut v_prev = f64::INFINITY;
         let mut v0 = 0.0;
         let mut moved = 0.0f64;
-        for k in 0..4000 {
-            let (u, _) = c.update(&r, &AxisMeasurement { angle_rad: x[0], rate_rad_s: Some(x[1]) });
+        run_nominal(p, 4000, |k, _, c| {
             let v = c.lyapunov();
             if k == 0 {
                 v0 = v;
@@ -449,8 +440,7 @@ mod tests {
             assert!(v <= v_prev * (1.0 + 50.0 * dt) + 1e-15, "k={k}: V {v} > {v_prev}");
             v_prev = v;
             moved = moved.max(c.network().weights_norm_sq().sqrt());
-            rk.advance(&plant, k as f64 * dt, &mut x, &u, dt, 2);
-        }
+        });
         assert!(v_prev < v0, "V must decrease overall: {v0} -> {v_prev}");
         assert!(moved > 1e-6, "the network did not adapt");
     }
