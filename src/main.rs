@@ -62,6 +62,16 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
+    /// Measure the per-step cost of every controller and plant, and the
+    /// whole-experiment throughput (medians after warm-up; never a test).
+    Bench {
+        /// Print JSON: {"benches": [{name, unit, median, min, max, iterations}]}.
+        #[arg(long)]
+        json: bool,
+        /// Only the benches whose name contains this.
+        #[arg(long)]
+        filter: Option<String>,
+    },
     /// Run one experiment; write DIR/result.json and DIR/trace.csv.
     Run {
         /// A built-in scenario name or a TOML file.
@@ -131,6 +141,25 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             Ok(0)
         }
         Command::Reproduce { out, paper, jobs, quick } => reproduce::run(&out, &paper, jobs, quick),
+        Command::Bench { json, filter } => {
+            let results = neuroctl_sim::bench::run_benches(filter.as_deref(), &Default::default());
+            if results.is_empty() {
+                return Err(bad_input(anyhow::anyhow!("no bench matches --filter {}", filter.unwrap_or_default())));
+            }
+            if json {
+                let v = serde_json::json!({ "benches": results });
+                println!("{}", serde_json::to_string_pretty(&v).map_err(internal)?);
+            } else {
+                println!("{:<32} {:>14} {:>14} {:>14} {:>10}  unit", "bench", "median", "min", "max", "iters");
+                for r in &results {
+                    println!(
+                        "{:<32} {:>14.1} {:>14.1} {:>14.1} {:>10}  {}",
+                        r.name, r.median, r.min, r.max, r.iterations, r.unit
+                    );
+                }
+            }
+            Ok(0)
+        }
         Command::Design { scenario, set } => {
             let ov = parse_overrides(&set)?;
             let s = load(&scenario, &ov).map_err(bad_input)?;

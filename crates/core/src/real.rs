@@ -58,6 +58,15 @@ pub trait Real:
     fn is_finite(self) -> bool;
     /// Rounds half away from zero.
     fn round(self) -> Self;
+    /// x mod 2π, in (−2π, 2π): a cheap argument reduction before `sin`/`cos`
+    /// of a large angle (an integer conversion, no division by 2π in libm's
+    /// slow path). Exact to the rounding of `x − 2π k`.
+    #[inline]
+    fn wrap_two_pi(self) -> Self {
+        let two_pi = Self::TWO * Self::PI;
+        let k = Self::from_f64(((self / two_pi).to_f64() as i64) as f64);
+        self - two_pi * k
+    }
     /// The smaller of two values (NaN-propagating is not guaranteed).
     #[inline]
     fn min(self, other: Self) -> Self {

@@ -79,13 +79,13 @@ impl SimDefaults for MaglevSim {
     const DELAY: bool = false;
 }
 
-/// Paper A's `[sim]` defaults: 8 sub-steps (the friction band is stiff) and
+/// Paper A's `[sim]` defaults: 4 sub-steps and
 /// the one-sample computation delay on (the PC reads the encoder, computes,
 /// then writes the DAC; SPEC §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct XySim;
 impl SimDefaults for XySim {
-    const N_SUB: u32 = 8;
+    const N_SUB: u32 = 4;
     const DURATION_S: f64 = 20.0;
     const DELAY: bool = true;
 }

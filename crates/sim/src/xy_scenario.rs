@@ -2,7 +2,7 @@
 //!
 //! ```toml
 //! [meta]             name, title, paper, reproduces, system, controller
-//! [sim]              dt_s, n_sub (8), duration_s, seed, computation_delay (true)
+//! [sim]              dt_s, n_sub (4), duration_s, seed, computation_delay (true)
 //! [plant.x], [plant.y]   SPEC §2.1 table + friction (eq. 4) per axis
 //! [plant.coupling]   κ_a, κ_v, T_rip
 //! [[plant.loads]]    load steps: axis, t_s, torque_nm

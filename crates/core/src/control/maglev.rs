@@ -83,6 +83,35 @@ pub struct MaglevPidParams<R> {
 }
 
 impl<R: Real> MaglevPidParams<R> {
+    /// The same parameters in another float type (e.g. designed in f64,
+    /// deployed in f32).
+    pub fn cast<S: Real>(&self) -> MaglevPidParams<S> {
+        let c = |v: R| S::from_f64(v.to_f64());
+        let id = &self.identifier;
+        MaglevPidParams {
+            dt_s: c(self.dt_s),
+            gains: PidGains { kp: c(self.gains.kp), ki: c(self.gains.ki), kd: c(self.gains.kd) },
+            tuning: self.tuning.map(|t| GainTuning { eta_p: c(t.eta_p), eta_i: c(t.eta_i), eta_d: c(t.eta_d) }),
+            identifier: RbfIdentifierParams {
+                learning_rate: c(id.learning_rate),
+                momentum: c(id.momentum),
+                min_width: c(id.min_width),
+                initial: Rbf {
+                    centres: id.initial.centres.map(|r| r.map(c)),
+                    widths: id.initial.widths.map(c),
+                    weights: id.initial.weights.map(c),
+                },
+            },
+            output_filter_hz: c(self.output_filter_hz),
+            measurement_filter_hz: c(self.measurement_filter_hz),
+            prewarp: self.prewarp,
+            bias_v: c(self.bias_v),
+            bias_slope_v_per_mm: self.bias_slope_v_per_mm.map(c),
+            dac_min_v: c(self.dac_min_v),
+            dac_max_v: c(self.dac_max_v),
+        }
+    }
+
     /// The default RBF identifier of SPEC §3.2: centres c_·1 ∈ {0, 3.5, 7} V,
     /// c_·2 ∈ {1, 4, 7} mm, widths 3, weights 0.1; μ = 0.8, ρ = 0.5 (paper
     /// Table 1); η_min = 0.05 *(est.)*.

@@ -100,6 +100,28 @@ pub struct AxisControllerParams<R> {
 }
 
 impl<R: Real> AxisControllerParams<R> {
+    /// The same parameters in another float type.
+    pub fn cast<S: Real>(&self) -> AxisControllerParams<S> {
+        let c = |v: R| S::from_f64(v.to_f64());
+        AxisControllerParams {
+            dt_s: c(self.dt_s),
+            law: self.law,
+            lambda_per_s: c(self.lambda_per_s),
+            ks: c(self.ks),
+            alpha: self.alpha.map(c),
+            per_sample_rates: self.per_sample_rates,
+            e_scale_rad: c(self.e_scale_rad),
+            edot_scale_rad_s: c(self.edot_scale_rad_s),
+            u_max_a: c(self.u_max_a),
+            delta_min: c(self.delta_min),
+            r_max: c(self.r_max),
+            velocity_filter_hz: c(self.velocity_filter_hz),
+            model_feedforward: self.model_feedforward,
+            a_n: c(self.a_n),
+            b_n: c(self.b_n),
+        }
+    }
+
     /// Checks every parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
         let big = R::from_f64(1e9);
@@ -275,8 +297,9 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
 
         let use_net = p.law != Law::SmcPid;
         let x = [e / p.e_scale_rad, edot / p.edot_scale_rad_s];
-        let pass = self.net.forward(&x);
-        let w_rnn = if use_net { pass.output } else { R::ZERO };
+        // smc-pid needs no forward pass (its Θ(N−1) is never used).
+        let pass = if use_net { Some(self.net.forward(&x)) } else { None };
+        let w_rnn = pass.as_ref().map_or(R::ZERO, |p| p.output);
         let h = if p.law == Law::RrnnSmc { self.h_hat } else { R::ZERO };
         let mut u = w_rnn + h + p.ks * s;
         if p.model_feedforward {
@@ -290,17 +313,17 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
         let g = if p.per_sample_rates { R::ONE } else { p.dt_s };
         let mut next = self.net;
         let mut h_next = self.h_hat;
-        if use_net {
+        if let Some(pass) = &pass {
             for k in 0..K {
                 let phi = self.net.weights[k];
                 next.weights[k] = (phi + g * p.alpha[0] * s * pass.theta[k]).clamp(-p.u_max_a, p.u_max_a);
                 for i in 0..INPUTS {
-                    let dd = self.net.d_theta_d_width(&pass, i, k);
-                    let dv = self.net.d_theta_d_centre(&pass, i, k);
+                    let dd = self.net.d_theta_d_width(pass, i, k);
+                    let dv = self.net.d_theta_d_centre(pass, i, k);
                     next.widths[k][i] = (self.net.widths[k][i] + g * p.alpha[1] * s * phi * dd).max(p.delta_min);
                     next.centres[k][i] += g * p.alpha[2] * s * phi * dv;
                 }
-                let dr = self.net.d_theta_d_recurrence(&pass, k);
+                let dr = self.net.d_theta_d_recurrence(pass, k);
                 next.recurrence[k] = (self.net.recurrence[k] + g * p.alpha[3] * s * phi * dr).clamp(-p.r_max, p.r_max);
             }
             next.theta_prev = pass.theta;

@@ -62,12 +62,34 @@ impl<R: Real> Default for FrictionParams<R> {
 }
 
 impl<R: Real> FrictionParams<R> {
-    /// T_f(ω) with the smooth sign.
+    /// T_f(ω) with the smooth sign. Beyond |ω| = 6 ω_s the Stribeck term
+    /// exp(−(ω/ω_s)²) < 3e-16 is below one ulp of F_c and is skipped, and
+    /// beyond |ω| = 20 ω_c, tanh(ω/ω_c) = ±1 to within 1e-17: both shortcuts
+    /// change T_f by less than f64 rounding.
     #[inline]
     pub fn torque(&self, omega: R) -> R {
-        let w = omega / self.stribeck_rad_s;
-        let level = self.coulomb_nm + (self.static_nm - self.coulomb_nm) * (-(w * w)).exp();
-        level * (omega / self.smooth_sign_rad_s).tanh() + self.viscous_nm_s_per_rad * omega
+        self.torque_with(omega, R::ONE / self.stribeck_rad_s, R::ONE / self.smooth_sign_rad_s)
+    }
+
+    /// [`Self::torque`] with the reciprocals 1/ω_s and 1/ω_c precomputed.
+    #[inline]
+    fn torque_with(&self, omega: R, inv_stribeck: R, inv_smooth: R) -> R {
+        let w = omega * inv_stribeck;
+        let w2 = w * w;
+        let stribeck = if w2 < R::from_f64(36.0) {
+            (self.static_nm - self.coulomb_nm) * (-w2).exp()
+        } else {
+            R::ZERO
+        };
+        let z = omega * inv_smooth;
+        let sign = if z > R::from_f64(20.0) {
+            R::ONE
+        } else if z < R::from_f64(-20.0) {
+            -R::ONE
+        } else {
+            z.tanh()
+        };
+        (self.coulomb_nm + stribeck) * sign + self.viscous_nm_s_per_rad * omega
     }
 
     /// T_f(ω) of eq. (4) with the true sgn (for comparison and tests).
@@ -237,27 +259,65 @@ pub const Y_RATE: usize = 4;
 /// Index of i_q,y.
 pub const Y_CURRENT: usize = 5;
 
+/// Per-axis quantities the derivative needs, precomputed once (the hot
+/// path then multiplies instead of dividing).
+#[derive(Debug, Clone, Copy)]
+struct AxisDerived<R> {
+    inv_j: R,
+    inv_tau: R,
+    inv_stribeck: R,
+    inv_smooth: R,
+    end_rad: R,
+}
+
+impl<R: Real> AxisDerived<R> {
+    fn new(a: &AxisParams<R>) -> Self {
+        Self {
+            inv_j: R::ONE / a.inertia_kg_m2,
+            // A zero lag is approximated by 1 µs (instantaneous at any practical step).
+            inv_tau: R::ONE / a.torque_lag_s.max(R::from_f64(1e-6)),
+            inv_stribeck: R::ONE / a.friction.stribeck_rad_s,
+            inv_smooth: R::ONE / a.friction.smooth_sign_rad_s,
+            end_rad: a.travel_m * a.rad_per_m(),
+        }
+    }
+}
+
 /// The two-axis table.
 #[derive(Debug, Clone, Copy)]
 pub struct XyTable<R> {
-    /// Its parameters.
-    pub params: XyTableParams<R>,
+    params: XyTableParams<R>,
+    derived: [AxisDerived<R>; 2],
+    inv_det: R,
 }
 
 impl<R: Real> XyTable<R> {
     /// A table with the given parameters (validate them first).
     pub fn new(params: XyTableParams<R>) -> Self {
-        Self { params }
+        let k = params.coupling.kappa_a;
+        Self {
+            params,
+            derived: [AxisDerived::new(&params.x), AxisDerived::new(&params.y)],
+            inv_det: R::ONE / (R::ONE - k * k),
+        }
     }
 
-    /// The net torque on axis `a` except the coupling acceleration term.
+    /// Its parameters.
+    pub fn params(&self) -> &XyTableParams<R> {
+        &self.params
+    }
+
+    /// The net torque on an axis except the coupling acceleration term.
     #[inline]
-    fn drive_torque(a: &AxisParams<R>, c: &CouplingParams<R>, theta: R, omega: R, i: R, omega_other: R, load: R) -> R {
+    fn drive_torque(&self, axis: usize, theta: R, omega: R, i: R, omega_other: R, load: R) -> R {
+        let a = if axis == 0 { &self.params.x } else { &self.params.y };
+        let d = &self.derived[axis];
+        let c = &self.params.coupling;
         a.kt_nm_per_a * i
             - a.damping_nm_s_per_rad * omega
-            - a.friction.torque(omega)
+            - a.friction.torque_with(omega, d.inv_stribeck, d.inv_smooth)
             - c.kappa_v * a.damping_nm_s_per_rad * omega_other
-            - c.ripple_nm * theta.sin()
+            - c.ripple_nm * theta.wrap_two_pi().sin()
             - load
     }
 }
@@ -266,28 +326,25 @@ impl<R: Real> Plant<R, 6> for XyTable<R> {
     type Input = XyInput<R>;
 
     fn derivative(&self, _t: R, x: &[R; 6], u: &XyInput<R>, dx: &mut [R; 6]) {
-        let p = &self.params;
-        let c = &p.coupling;
-        let fx = Self::drive_torque(&p.x, c, x[X_ANGLE], x[X_RATE], x[X_CURRENT], x[Y_RATE], u.load_nm[0]);
-        let fy = Self::drive_torque(&p.y, c, x[Y_ANGLE], x[Y_RATE], x[Y_CURRENT], x[X_RATE], u.load_nm[1]);
+        let k = self.params.coupling.kappa_a;
+        let [dxa, dya] = &self.derived;
+        let fx = self.drive_torque(0, x[X_ANGLE], x[X_RATE], x[X_CURRENT], x[Y_RATE], u.load_nm[0]);
+        let fy = self.drive_torque(1, x[Y_ANGLE], x[Y_RATE], x[Y_CURRENT], x[X_RATE], u.load_nm[1]);
         // [[1, κ_a], [κ_a, 1]] [ax, ay] = [fx/Jx, fy/Jy]
-        let (bx, by) = (fx / p.x.inertia_kg_m2, fy / p.y.inertia_kg_m2);
-        let det = R::ONE - c.kappa_a * c.kappa_a;
-        let mut ax = (bx - c.kappa_a * by) / det;
-        let mut ay = (by - c.kappa_a * bx) / det;
+        let (bx, by) = (fx * dxa.inv_j, fy * dya.inv_j);
+        let mut ax = (bx - k * by) * self.inv_det;
+        let mut ay = (by - k * bx) * self.inv_det;
         let mut vx = x[X_RATE];
         let mut vy = x[Y_RATE];
         // At a travel end, the stop holds the axis against outward motion.
-        let at_stop = |theta: R, omega: R, acc: R, axis: &AxisParams<R>| {
-            let end = axis.travel_m * axis.rad_per_m();
-            (theta <= R::ZERO && omega <= R::ZERO && acc < R::ZERO)
-                || (theta >= end && omega >= R::ZERO && acc > R::ZERO)
+        let at_stop = |theta: R, omega: R, acc: R, end: R| {
+            (theta <= R::ZERO && omega <= R::ZERO && acc < R::ZERO) || (theta >= end && omega >= R::ZERO && acc > R::ZERO)
         };
-        if at_stop(x[X_ANGLE], vx, ax, &p.x) {
+        if at_stop(x[X_ANGLE], vx, ax, dxa.end_rad) {
             ax = R::ZERO;
             vx = R::ZERO;
         }
-        if at_stop(x[Y_ANGLE], vy, ay, &p.y) {
+        if at_stop(x[Y_ANGLE], vy, ay, dya.end_rad) {
             ay = R::ZERO;
             vy = R::ZERO;
         }
@@ -295,13 +352,13 @@ impl<R: Real> Plant<R, 6> for XyTable<R> {
         dx[X_RATE] = ax;
         dx[Y_ANGLE] = vy;
         dx[Y_RATE] = ay;
-        dx[X_CURRENT] = lag(p.x.torque_lag_s, u.current_cmd_a[0], x[X_CURRENT]);
-        dx[Y_CURRENT] = lag(p.y.torque_lag_s, u.current_cmd_a[1], x[Y_CURRENT]);
+        dx[X_CURRENT] = (u.current_cmd_a[0] - x[X_CURRENT]) * dxa.inv_tau;
+        dx[Y_CURRENT] = (u.current_cmd_a[1] - x[Y_CURRENT]) * dya.inv_tau;
     }
 
     fn constrain(&self, x: &mut [R; 6]) {
-        for (axis, ia, iv) in [(&self.params.x, X_ANGLE, X_RATE), (&self.params.y, Y_ANGLE, Y_RATE)] {
-            let end = axis.travel_m * axis.rad_per_m();
+        for (d, ia, iv) in [(&self.derived[0], X_ANGLE, X_RATE), (&self.derived[1], Y_ANGLE, Y_RATE)] {
+            let end = d.end_rad;
             if x[ia] <= R::ZERO {
                 x[ia] = R::ZERO;
                 x[iv] = x[iv].max(R::ZERO);
@@ -311,14 +368,6 @@ impl<R: Real> Plant<R, 6> for XyTable<R> {
             }
         }
     }
-}
-
-/// di/dt of a first-order lag; a zero time constant is approximated by a
-/// 1 µs lag (effectively instantaneous at any practical step size).
-#[inline]
-fn lag<R: Real>(tau: R, cmd: R, i: R) -> R {
-    let tau = tau.max(R::from_f64(1e-6));
-    (cmd - i) / tau
 }
 
 #[cfg(test)]
