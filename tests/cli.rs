@@ -253,3 +253,19 @@ fn axis_inertia_is_a_scenario_key_and_contours_must_fit_the_travel() {
     rejects(&["run", "xy-circle", "--set", "reference.circle.radius_mm=80"], "travel");
     rejects(&["run", "xy-circle", "--controller", "pid"], "rrnn-smc");
 }
+
+#[test]
+fn bench_json_has_the_documented_shape_and_stable_names() {
+    let o = neuroctl(&["bench", "--json", "--filter", "controller/pid/"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let names: Vec<&str> = v["benches"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["controller/pid/f64", "controller/pid/f32"]);
+    for b in v["benches"].as_array().unwrap() {
+        assert_eq!(b["unit"], "ns");
+        let (min, med, max) = (b["min"].as_f64().unwrap(), b["median"].as_f64().unwrap(), b["max"].as_f64().unwrap());
+        assert!(min > 0.0 && min <= med && med <= max);
+        assert!(b["iterations"].as_u64().unwrap() > 0);
+    }
+    assert_eq!(neuroctl(&["bench", "--filter", "nothing-matches"]).status.code(), Some(2));
+}

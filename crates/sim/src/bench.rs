@@ -125,7 +125,8 @@ fn axis_inputs(s: &XyScenario) -> Vec<(AxisReference<f64>, AxisMeasurement<f64>)
     (0..4096)
         .map(|k| {
             let p = contour.at(k as f64 * 1e-3);
-            let r = AxisReference { angle_rad: p.pos[0] * rad, rate_rad_s: p.vel[0] * rad, accel_rad_s2: p.acc[0] * rad };
+            let r =
+                AxisReference { angle_rad: p.pos[0] * rad, rate_rad_s: p.vel[0] * rad, accel_rad_s2: p.acc[0] * rad };
             let m = AxisMeasurement { angle_rad: r.angle_rad - 1e-3 * (k as f64 * 0.05).sin(), rate_rad_s: None };
             (r, m)
         })
@@ -140,7 +141,11 @@ fn bench_axis_controller<R: Real>(name: &str, law: Law, cfg: &BenchConfig) -> Be
         .map(|(r, m)| {
             let f = R::from_f64;
             (
-                AxisReference { angle_rad: f(r.angle_rad), rate_rad_s: f(r.rate_rad_s), accel_rad_s2: f(r.accel_rad_s2) },
+                AxisReference {
+                    angle_rad: f(r.angle_rad),
+                    rate_rad_s: f(r.rate_rad_s),
+                    accel_rad_s2: f(r.accel_rad_s2),
+                },
                 AxisMeasurement { angle_rad: f(m.angle_rad), rate_rad_s: None },
             )
         })
@@ -163,7 +168,12 @@ fn bench_maglev_plant(cfg: &BenchConfig) -> BenchResult {
     let mut rng = Rng::new(3);
     let (se, dt, n_sub) = (&s.sensor, s.sim.dt_s, s.sim.n_sub);
     time_per_op("plant/maglev", cfg, |i| {
-        let v = quantize(volts_from_gap_mm(x[0] * 1e3) + se.noise_v_rms * rng.normal(), se.adc_min_v, se.adc_max_v, se.adc_bits);
+        let v = quantize(
+            volts_from_gap_mm(x[0] * 1e3) + se.noise_v_rms * rng.normal(),
+            se.adc_min_v,
+            se.adc_max_v,
+            se.adc_bits,
+        );
         black_box(v);
         let i_cmd = i0 * (1.0 + 0.01 * ((i & 63) as f64 - 31.5) / 31.5);
         rk.advance(&plant, 0.0, &mut x, black_box(&i_cmd), dt, n_sub);
@@ -212,20 +222,38 @@ pub fn bench_experiment(scenario: &str, controller: &str, repeats: usize) -> Ben
 pub fn run_benches(filter: Option<&str>, cfg: &BenchConfig) -> Vec<BenchResult> {
     type Bench = Box<dyn Fn(&BenchConfig) -> BenchResult>;
     let list: Vec<(&str, Bench)> = vec![
-        ("controller/rrnn-smc/f64", Box::new(|c| bench_axis_controller::<f64>("controller/rrnn-smc/f64", Law::RrnnSmc, c))),
-        ("controller/rrnn-smc/f32", Box::new(|c| bench_axis_controller::<f32>("controller/rrnn-smc/f32", Law::RrnnSmc, c))),
+        (
+            "controller/rrnn-smc/f64",
+            Box::new(|c| bench_axis_controller::<f64>("controller/rrnn-smc/f64", Law::RrnnSmc, c)),
+        ),
+        (
+            "controller/rrnn-smc/f32",
+            Box::new(|c| bench_axis_controller::<f32>("controller/rrnn-smc/f32", Law::RrnnSmc, c)),
+        ),
         ("controller/rnn/f64", Box::new(|c| bench_axis_controller::<f64>("controller/rnn/f64", Law::Rnn, c))),
         ("controller/rnn/f32", Box::new(|c| bench_axis_controller::<f32>("controller/rnn/f32", Law::Rnn, c))),
-        ("controller/smc-pid/f64", Box::new(|c| bench_axis_controller::<f64>("controller/smc-pid/f64", Law::SmcPid, c))),
-        ("controller/smc-pid/f32", Box::new(|c| bench_axis_controller::<f32>("controller/smc-pid/f32", Law::SmcPid, c))),
+        (
+            "controller/smc-pid/f64",
+            Box::new(|c| bench_axis_controller::<f64>("controller/smc-pid/f64", Law::SmcPid, c)),
+        ),
+        (
+            "controller/smc-pid/f32",
+            Box::new(|c| bench_axis_controller::<f32>("controller/smc-pid/f32", Law::SmcPid, c)),
+        ),
         ("controller/rbf-pid/f64", Box::new(|c| bench_maglev_controller::<f64>("controller/rbf-pid/f64", true, c))),
         ("controller/rbf-pid/f32", Box::new(|c| bench_maglev_controller::<f32>("controller/rbf-pid/f32", true, c))),
         ("controller/pid/f64", Box::new(|c| bench_maglev_controller::<f64>("controller/pid/f64", false, c))),
         ("controller/pid/f32", Box::new(|c| bench_maglev_controller::<f32>("controller/pid/f32", false, c))),
         ("plant/maglev", Box::new(bench_maglev_plant)),
         ("plant/xy-table", Box::new(bench_xy_plant)),
-        ("experiment/maglev-positioning", Box::new(|c| bench_experiment("maglev-positioning", "rbf-pid", c.repeats.min(7)))),
-        ("experiment/maglev-sine-10hz", Box::new(|c| bench_experiment("maglev-sine-10hz", "rbf-pid", c.repeats.min(7)))),
+        (
+            "experiment/maglev-positioning",
+            Box::new(|c| bench_experiment("maglev-positioning", "rbf-pid", c.repeats.min(7))),
+        ),
+        (
+            "experiment/maglev-sine-10hz",
+            Box::new(|c| bench_experiment("maglev-sine-10hz", "rbf-pid", c.repeats.min(7))),
+        ),
         ("experiment/xy-window", Box::new(|c| bench_experiment("xy-window", "rrnn-smc", c.repeats.min(7)))),
         ("experiment/xy-circle", Box::new(|c| bench_experiment("xy-circle", "rrnn-smc", c.repeats.min(7)))),
     ];

@@ -9,7 +9,7 @@
 //! ỹ(k)     = LPF_300Hz(y_raw)                                 (eq. 41)
 //! e(k)     = r(k) − ỹ(k)
 //! identifier: X = [ũ(k−1), ỹ(k−1)] → predicts ỹ(k), eq. (21)  (rbf-pid only)
-//! J(k)     = ∂y_rbf/∂X₁ at [ũ(k−1), ỹ(k)]                     (eq. 32)
+//! J(k)     = ∂y_rbf/∂X₁ = Σ w_j ψ_j (c_j1 − X₁)/η_j²          (eq. 32)
 //! ΔK_p = η_P e J x_p,  ΔK_i = η_I e J x_i,  ΔK_d = η_D e J x_d, gains ≥ 0
 //! u(k)     = u(k−1) + K_p x_p + K_i x_i + K_d x_d             (eq. 26)
 //! ũ(k)     = LPF_200Hz(u)                                     (eq. 41)
@@ -18,9 +18,9 @@
 //!
 //! The gain law minimizes the tracking cost ½e² (SPEC §3.2): the paper's
 //! eqs. (27)–(35) use the identifier's cost and the opposite sign. The
-//! Jacobian is evaluated on the updated network at the newest point the
-//! controller knows before computing u(k): the previous filtered output and
-//! the current filtered gap.
+//! Jacobian is eq. (32) with the ψ_j(k), w_j(k), c_j(k), η_j(k) of the
+//! identification pass at X(k), before that pass's update — as the paper
+//! writes it — so one forward pass serves both.
 //!
 //! Polarity: more current lifts the ball (∂Y/∂I < 0) and the PID has positive
 //! gains on e = r − y, so the actuator is inverted, `U = U₀ − ũ`, with the
@@ -245,9 +245,9 @@ impl<R: Real> MaglevPid<R> {
         let Some(t) = self.params.tuning else {
             return (R::ZERO, R::ZERO);
         };
-        let step = self.identifier.train(&[self.uf_prev, self.y_prev], y);
-        let jac = self.identifier.jacobian(&[self.uf_prev, y], 0);
-        if !jac.is_finite() {
+        let step = self.identifier.train_with_jacobian(&[self.uf_prev, self.y_prev], y, Some(0));
+        let jac = step.jacobian;
+        if !step.accepted {
             return (R::ZERO, step.error);
         }
         let x = self.pid.terms(e);

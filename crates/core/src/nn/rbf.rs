@@ -154,6 +154,9 @@ pub struct RbfIdentifier<R, const I: usize, const H: usize> {
 pub struct RbfStep<R> {
     /// The prediction y_rbf before the update.
     pub prediction: R,
+    /// ∂y_rbf/∂X_`input` of the pre-update network at the training input,
+    /// from the same pass (eq. 32 with ψ_j(k)); 0 unless asked for.
+    pub jacobian: R,
     /// The identification error e_m = target − y_rbf.
     pub error: R,
     /// False when the update was rejected (non-finite), leaving the network as it was.
@@ -172,6 +175,11 @@ impl<R: Real, const I: usize, const H: usize> RbfIdentifier<R, I, H> {
         }
     }
 
+    /// The activations ψ of the last [`Self::train`] pass.
+    pub fn last_activations(&self) -> &[R; H] {
+        &self.psi
+    }
+
     /// Back to the initial network, no momentum.
     pub fn reset(&mut self) {
         self.net = self.params.initial;
@@ -186,10 +194,18 @@ impl<R: Real, const I: usize, const H: usize> RbfIdentifier<R, I, H> {
     /// One training step on the pair (x, target), eq. (21). A step that would
     /// make any parameter non-finite is rejected whole.
     pub fn train(&mut self, x: &[R; I], target: R) -> RbfStep<R> {
+        self.train_with_jacobian(x, target, None)
+    }
+
+    /// [`Self::train`], also returning ∂y/∂X_`input` of the network as it was
+    /// before the update, at `x` — eq. (32) evaluated with the ψ_j(k) of the
+    /// identification pass, so no second forward pass is needed.
+    pub fn train_with_jacobian(&mut self, x: &[R; I], target: R, input: Option<usize>) -> RbfStep<R> {
         let y = self.net.forward(x, &mut self.psi);
         let e = target - y;
-        if !(y.is_finite() && e.is_finite()) {
-            return RbfStep { prediction: y, error: e, accepted: false };
+        let jacobian = input.map_or(R::ZERO, |i| self.net.input_derivative(x, &self.psi, i));
+        if !(y.is_finite() && e.is_finite() && jacobian.is_finite()) {
+            return RbfStep { prediction: y, jacobian, error: e, accepted: false };
         }
         self.net.gradient(x, &self.psi, &mut self.grad);
         let mu_e = self.params.learning_rate * e;
@@ -205,11 +221,11 @@ impl<R: Real, const I: usize, const H: usize> RbfIdentifier<R, I, H> {
             next.widths[j] = next.widths[j].max(self.params.min_width);
         }
         if !next.is_finite() {
-            return RbfStep { prediction: y, error: e, accepted: false };
+            return RbfStep { prediction: y, jacobian, error: e, accepted: false };
         }
         self.prev = self.net;
         self.net = next;
-        RbfStep { prediction: y, error: e, accepted: true }
+        RbfStep { prediction: y, jacobian, error: e, accepted: true }
     }
 
     /// ∂y/∂X_`input` of the current network at `x` (eq. 32).
@@ -298,6 +314,17 @@ mod tests {
         for j in 0..3 {
             approx::assert_relative_eq!(id.net.weights[j], before.weights[j] + 0.1 * step.error * g.weights[j]);
         }
+    }
+
+    #[test]
+    fn training_pass_jacobian_is_the_pre_update_input_derivative() {
+        let mut id = identifier(0.5);
+        let x = [2.0, 3.0];
+        let before = id.net;
+        let step = id.train_with_jacobian(&x, 1.0, Some(0));
+        let fd = (before.output(&[x[0] + FD_STEP, x[1]]) - before.output(&[x[0] - FD_STEP, x[1]])) / (2.0 * FD_STEP);
+        assert!(close(step.jacobian, fd), "{} vs {fd}", step.jacobian);
+        assert_ne!(id.net, before);
     }
 
     #[test]

@@ -76,11 +76,7 @@ impl<R: Real> FrictionParams<R> {
     fn torque_with(&self, omega: R, inv_stribeck: R, inv_smooth: R) -> R {
         let w = omega * inv_stribeck;
         let w2 = w * w;
-        let stribeck = if w2 < R::from_f64(36.0) {
-            (self.static_nm - self.coulomb_nm) * (-w2).exp()
-        } else {
-            R::ZERO
-        };
+        let stribeck = if w2 < R::from_f64(36.0) { (self.static_nm - self.coulomb_nm) * (-w2).exp() } else { R::ZERO };
         let z = omega * inv_smooth;
         let sign = if z > R::from_f64(20.0) {
             R::ONE
@@ -338,7 +334,8 @@ impl<R: Real> Plant<R, 6> for XyTable<R> {
         let mut vy = x[Y_RATE];
         // At a travel end, the stop holds the axis against outward motion.
         let at_stop = |theta: R, omega: R, acc: R, end: R| {
-            (theta <= R::ZERO && omega <= R::ZERO && acc < R::ZERO) || (theta >= end && omega >= R::ZERO && acc > R::ZERO)
+            (theta <= R::ZERO && omega <= R::ZERO && acc < R::ZERO)
+                || (theta >= end && omega >= R::ZERO && acc > R::ZERO)
         };
         if at_stop(x[X_ANGLE], vx, ax, dxa.end_rad) {
             ax = R::ZERO;
