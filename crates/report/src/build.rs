@@ -371,6 +371,9 @@ fn paper_a_figures(exps: &[Experiment], out: &mut Vec<Figure>) {
     }
 }
 
+/// A paper B figure of one quantity: (name, title, scenario, quantity, time span).
+type PairFigure<'a> = (&'a str, &'a str, &'a str, &'a str, Option<(f64, f64)>);
+
 /// Panels (a) PID, (b) RBF-PID of one quantity of a maglev run.
 fn maglev_pair(exps: &[Experiment], scenario: &str, quantity: &str, span: Option<(f64, f64)>) -> Vec<Panel> {
     let mut panels = Vec::new();
@@ -447,7 +450,7 @@ fn gains_figure(exps: &[Experiment], scenario: &str, name: &str, title: &str) ->
 fn paper_b_figures(exps: &[Experiment], out: &mut Vec<Figure>) {
     let end10 = find(exps, "maglev-sine-10hz", "pid").and_then(|e| e.trace.time().last().copied()).unwrap_or(5.0);
     let span10 = Some((end10 - 0.3, end10));
-    let pairs: [(&str, &str, &str, &str, Option<(f64, f64)>); 9] = [
+    let pairs: [PairFigure; 9] = [
         ("b-fig10-position", "Paper B Fig. 10 — positioning: gap response", "maglev-positioning", "position", None),
         ("b-fig11-error", "Paper B Fig. 11 — positioning: gap error", "maglev-positioning", "error", None),
         ("b-fig12-current", "Paper B Fig. 12 — positioning: coil current", "maglev-positioning", "current", None),
