@@ -4,6 +4,7 @@
 
 use std::io::IsTerminal;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -16,6 +17,16 @@ use crate::{bad_input, internal, Failure};
 /// The file stem of an experiment's trace.
 pub fn trace_name(e: &Experiment) -> String {
     format!("{}--{}", e.result.scenario, e.result.controller)
+}
+
+/// A flag set by SIGINT or SIGTERM (installed once per process).
+pub fn interrupt_flag() -> &'static AtomicBool {
+    static FLAG: AtomicBool = AtomicBool::new(false);
+    static INSTALL: std::sync::Once = std::sync::Once::new();
+    INSTALL.call_once(|| {
+        let _ = ctrlc::set_handler(|| FLAG.store(true, std::sync::atomic::Ordering::SeqCst));
+    });
+    &FLAG
 }
 
 pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<u8, Failure> {
@@ -45,12 +56,23 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
         );
         b
     });
+    let results_dir = out.join("results");
+    std::fs::create_dir_all(&results_dir)
+        .with_context(|| format!("cannot create {}", results_dir.display()))
+        .map_err(internal)?;
+    // SIGINT / SIGTERM: finish the runs under way, write nothing more, exit 130.
+    let cancel = interrupt_flag();
     let write_error = Mutex::new(None::<anyhow::Error>);
-    let experiments = run_all(&list, threads, |e, done| {
-        // Each trace is written as soon as its run finishes: an interrupted
-        // reproduce keeps every finished trace.
+    let finished = run_all(&list, threads, cancel, |e, done| {
+        // Each trace and result is written as soon as its run finishes: an
+        // interrupted reproduce keeps every finished one.
         let path = traces.join(format!("{}.csv", trace_name(e)));
-        if let Err(err) = write_atomic(&path, |w| e.trace.write_csv(w).map_err(std::io::Error::other)) {
+        let json = serde_json::to_vec_pretty(&e.result).map_err(std::io::Error::other);
+        let written = write_atomic(&path, |w| e.trace.write_csv(w).map_err(std::io::Error::other)).and_then(|_| {
+            let json = json?;
+            write_atomic(&results_dir.join(format!("{}.json", trace_name(e))), |w| w.write_all(&json))
+        });
+        if let Err(err) = written {
             write_error.lock().expect("lock").get_or_insert(anyhow!("cannot write {}: {err}", path.display()));
         }
         let line = format!("{} {} {} ({:.2} s)", e.result.scenario, e.result.controller, e.result.status, e.wall_s);
@@ -68,6 +90,17 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
     }
     if let Some(err) = write_error.into_inner().expect("lock") {
         return Err(internal(err));
+    }
+    let total_jobs = finished.len();
+    let experiments: Vec<Experiment> = finished.into_iter().flatten().collect();
+    if cancel.load(std::sync::atomic::Ordering::SeqCst) {
+        eprintln!(
+            "interrupted: {} of {total_jobs} experiments finished and kept in {}/traces and {}/results; no report written",
+            experiments.len(),
+            out.display(),
+            out.display()
+        );
+        return Ok(130);
     }
 
     let results: Vec<_> = experiments.iter().map(|e| &e.result).collect();

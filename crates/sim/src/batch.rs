@@ -2,7 +2,7 @@
 //! results do not depend on the thread count because every run owns its
 //! generator, seeded from its scenario.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -113,8 +113,14 @@ pub fn paper_jobs(paper: Paper, quick: bool, extra: &[(String, String)]) -> Resu
 
 /// Runs `jobs` on `threads` threads (0: rayon's default); `on_done` is called
 /// from the worker threads as each finishes, with the count finished so far.
-/// The returned experiments are in the order of `jobs`.
-pub fn run_all<F>(jobs: &[Job], threads: usize, on_done: F) -> Result<Vec<Experiment>, RunError>
+/// The returned experiments are in the order of `jobs`; a job not started
+/// because `cancel` was set is `None`.
+pub fn run_all<F>(
+    jobs: &[Job],
+    threads: usize,
+    cancel: &AtomicBool,
+    on_done: F,
+) -> Result<Vec<Option<Experiment>>, RunError>
 where
     F: Fn(&Experiment, usize) + Sync,
 {
@@ -123,6 +129,9 @@ where
     pool.install(|| {
         jobs.par_iter()
             .map(|job| {
+                if cancel.load(Ordering::SeqCst) {
+                    return Ok(None);
+                }
                 let started = Instant::now();
                 let (result, trace) = run(&job.scenario, Some(&job.controller))?;
                 let e = Experiment {
@@ -132,7 +141,7 @@ where
                     wall_s: started.elapsed().as_secs_f64(),
                 };
                 on_done(&e, done.fetch_add(1, Ordering::SeqCst) + 1);
-                Ok(e)
+                Ok(Some(e))
             })
             .collect()
     })

@@ -47,10 +47,12 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value outside its range or inconsistent with another.
-    #[error("{origin}: {invalid}")]
+    #[error("{origin}{}: {invalid}", line.map(|l| format!(", line {l}")).unwrap_or_default())]
     Invalid {
         /// The file or built-in name.
         origin: String,
+        /// The line of the key in the file, when it is written there.
+        line: Option<usize>,
         /// What was wrong.
         invalid: Invalid,
     },
@@ -73,6 +75,42 @@ pub enum ScenarioError {
         /// The OS error.
         message: String,
     },
+}
+
+/// The 1-based line where the dotted `key` is set in TOML `text`, if it is
+/// written there as `key = …` under its table header (or as a dotted key).
+/// Array indices (`plant.loads[0].t_s`) match the header of the array.
+pub fn locate_line(text: &str, key: &str) -> Option<usize> {
+    // Drop array indices: `plant.loads[0].t_s` → `plant.loads.t_s`.
+    let mut stripped = String::with_capacity(key.len());
+    let mut depth = 0;
+    for c in key.chars() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            _ if depth == 0 => stripped.push(c),
+            _ => {}
+        }
+    }
+    let key = stripped.as_str();
+    let mut table = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('#') || line.is_empty() {
+            continue;
+        }
+        if line.starts_with('[') {
+            table = line.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            continue;
+        }
+        let Some((lhs, _)) = line.split_once('=') else { continue };
+        let lhs = lhs.trim().replace(' ', "");
+        let full = if table.is_empty() { lhs } else { format!("{table}.{lhs}") };
+        if full == key || key.starts_with(&format!("{full}.")) {
+            return Some(i + 1);
+        }
+    }
+    None
 }
 
 /// Range checks returning [`Invalid`].
@@ -125,5 +163,20 @@ pub mod check {
         } else {
             Err(Invalid::new(key, v, &format!("must be > `{other_key}` ({other})")))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_located_under_their_tables() {
+        let text =
+            "# c\n[meta]\nname = 'x'\n\n[sim]\ndt_s = -1\n[plant.x]\ninertia_kg_m2 = 0\n[[plant.loads]]\nt_s = 1\n";
+        assert_eq!(locate_line(text, "sim.dt_s"), Some(6));
+        assert_eq!(locate_line(text, "plant.x.inertia_kg_m2"), Some(8));
+        assert_eq!(locate_line(text, "plant.loads[0].t_s"), Some(10));
+        assert_eq!(locate_line(text, "sim.n_sub"), None);
     }
 }

@@ -17,6 +17,7 @@ pub mod bench;
 pub mod builtin;
 pub mod design;
 pub mod error;
+pub mod faults;
 pub mod io;
 pub mod maglev;
 pub mod metrics;

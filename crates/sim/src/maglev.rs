@@ -11,8 +11,14 @@
 //!
 //! Row k of the trace is taken at t_k: the reference, the true gap, the
 //! filtered measured gap, the coil current, the DAC voltage written at t_k,
-//! the gains used and the identified Jacobian. A non-finite state, command or
-//! measurement ends the run with a `fault` status, keeping the trace so far.
+//! the gains used and the identified Jacobian.
+//!
+//! Faults end the run at once with a `fault` status, its reason, time and
+//! sample, keeping the trace so far: a non-finite measurement, command or
+//! state; with `faults.contact_is_fault`, the ball at the magnet ("ball
+//! stuck to the magnet") or on the floor ("ball dropped to the floor") after
+//! `faults.contact_after_s`; the DAC held at an end of its span for longer
+//! than `faults.max_saturation_s`.
 
 use neuroctl_core::control::maglev::{Constant, ConstantParams, MaglevDiagnostics, MaglevPid};
 use neuroctl_core::control::Controller;
@@ -20,6 +26,7 @@ use neuroctl_core::plants::maglev::{volts_from_gap_mm, Maglev, CURRENT, GAP};
 use neuroctl_core::real::all_finite;
 use neuroctl_core::rk4::Rk4;
 
+use crate::faults::SaturationWatch;
 use crate::quantize::quantize;
 use crate::reference::{positioning, sine, PiecewiseLinear};
 use crate::rng::Rng;
@@ -104,25 +111,52 @@ pub fn simulate(s: &MaglevScenario, mut controller: MaglevController) -> Trace {
     // With the computation delay, the command written at t_k acts from t_{k+1}.
     let mut pending_dac = quantize(s.controller.bias_v, act.dac_min_v, act.dac_max_v, act.dac_bits);
     trace.reserve(n);
+    let f = &s.faults;
+    let mut saturation = SaturationWatch::new(f.max_saturation_s);
+    let floor_m = s.plant.floor_mm * 1e-3;
     for k in 0..n {
         let t = k as f64 * dt;
+        let fault = |reason: &str, t_s: f64, sample: usize| Status::Fault { reason: reason.into(), t_s, sample };
         let gap_mm = x[GAP] * 1e3;
         let noise = if se.noise_v_rms > 0.0 { se.noise_v_rms * rng.normal() } else { 0.0 };
-        let v_adc = quantize(volts_from_gap_mm(gap_mm) + noise, se.adc_min_v, se.adc_max_v, se.adc_bits);
+        let v_adc = if f.sensor_nan_at_s.is_some_and(|t0| t >= t0) {
+            f64::NAN
+        } else {
+            quantize(volts_from_gap_mm(gap_mm) + noise, se.adc_min_v, se.adc_max_v, se.adc_bits)
+        };
+        if !v_adc.is_finite() {
+            trace.status = fault("non-finite measurement", t, k);
+            break;
+        }
         let r = reference.at(t);
         let (u, d) = controller.update(r, v_adc);
         if !u.is_finite() {
-            trace.status = Status::Fault { reason: "non-finite controller output".into(), t_s: t, sample: k };
+            trace.status = fault("non-finite controller output", t, k);
             break;
         }
         let dac = quantize(u.clamp(act.dac_min_v, act.dac_max_v), act.dac_min_v, act.dac_max_v, act.dac_bits);
         let applied = if s.sim.computation_delay { std::mem::replace(&mut pending_dac, dac) } else { dac };
         let i_cmd = (act.amp_gain_a_per_v * applied).clamp(0.0, act.current_max_a);
         trace.push(t, &[r, gap_mm, d.gap_filtered_mm, x[CURRENT], dac, d.gains.kp, d.gains.ki, d.gains.kd, d.jacobian]);
+        let saturated = dac <= act.dac_min_v || dac >= act.dac_max_v || i_cmd >= act.current_max_a;
+        if let Some(why) = saturation.check(t, saturated) {
+            trace.status = fault(&why, t, k);
+            break;
+        }
         rk.advance(&plant, t, &mut x, &i_cmd, dt, s.sim.n_sub);
         if !all_finite(&x) {
-            trace.status = Status::Fault { reason: "non-finite plant state".into(), t_s: t + dt, sample: k + 1 };
+            trace.status = fault("non-finite plant state", t + dt, k + 1);
             break;
+        }
+        if f.contact_is_fault && t + dt >= f.contact_after_s {
+            if x[GAP] <= 0.0 {
+                trace.status = fault("ball stuck to the magnet", t + dt, k + 1);
+                break;
+            }
+            if x[GAP] >= floor_m {
+                trace.status = fault("ball dropped to the floor", t + dt, k + 1);
+                break;
+            }
         }
     }
     trace

@@ -497,6 +497,18 @@ impl MaglevControllerConfig {
     /// 300 Hz, bias U₀ = I₀(4 mm)/σ, gains from [`design_pid`] on the
     /// *default* plant (SPEC table), never on a varied one.
     pub fn nominal(dt_s: f64) -> Self {
+        // The design scans 251 pole ratios; memoize it per sample period.
+        static CACHE: std::sync::Mutex<Vec<(u64, MaglevControllerConfig)>> = std::sync::Mutex::new(Vec::new());
+        let key = dt_s.to_bits();
+        if let Some((_, c)) = CACHE.lock().expect("cache lock").iter().find(|(k, _)| *k == key) {
+            return c.clone();
+        }
+        let c = Self::design(dt_s);
+        CACHE.lock().expect("cache lock").push((key, c.clone()));
+        c
+    }
+
+    fn design(dt_s: f64) -> Self {
         let plant = MaglevPlantConfig::default().params();
         let act = MaglevActuatorConfig::default();
         let model = LoopModel {
@@ -549,6 +561,30 @@ impl Default for MaglevMetricsConfig {
     }
 }
 
+/// `[faults]` for the maglev: which events end a run as a fault.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaglevFaults {
+    /// The ball at the magnet or on the floor is a fault rather than a
+    /// physical event (true for the sines, false for positioning, which
+    /// starts and ends on the floor and reports contacts as failed levels).
+    pub contact_is_fault: bool,
+    /// Contacts before this time are not faults (s).
+    pub contact_after_s: f64,
+    /// The DAC held at an end of its span for longer than this is a fault
+    /// (s); 0 disables the check.
+    pub max_saturation_s: f64,
+    /// Fault injection: the sensor returns NaN from this time on (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_nan_at_s: Option<f64>,
+}
+
+impl Default for MaglevFaults {
+    fn default() -> Self {
+        Self { contact_is_fault: false, contact_after_s: 0.0, max_saturation_s: 0.0, sensor_nan_at_s: None }
+    }
+}
+
 /// A paper B scenario, fully resolved.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -575,6 +611,9 @@ pub struct MaglevScenario {
     /// `[metrics]`.
     #[serde(default)]
     pub metrics: MaglevMetricsConfig,
+    /// `[faults]`.
+    #[serde(default)]
+    pub faults: MaglevFaults,
 }
 
 /// A parsed, validated scenario.
@@ -625,7 +664,10 @@ impl Scenario {
         // The file itself must be right, so its errors point at its own lines.
         let file_scenario = Self::from_table_text(text, &table).map_err(|e| match e {
             Deser::Toml(e) => toml_err(e),
-            Deser::Invalid(invalid) => ScenarioError::Invalid { origin: origin.into(), invalid },
+            Deser::Invalid(invalid) => {
+                let line = crate::error::locate_line(text, &invalid.key);
+                ScenarioError::Invalid { origin: origin.into(), line, invalid }
+            }
         })?;
         if overrides.is_empty() {
             return Ok(file_scenario);
@@ -639,7 +681,7 @@ impl Scenario {
         Self::from_table_text(&doc, &table).map_err(|e| match e {
             Deser::Toml(e) => ScenarioError::Override { key: keys.clone(), reason: e.message().trim().to_string() },
             Deser::Invalid(invalid) => {
-                ScenarioError::Invalid { origin: format!("{origin} with --set {keys}"), invalid }
+                ScenarioError::Invalid { origin: format!("{origin} with --set {keys}"), line: None, invalid }
             }
         })
     }
@@ -889,6 +931,12 @@ impl MaglevScenario {
             ));
         }
 
+        let f = &self.faults;
+        range("faults.contact_after_s", f.contact_after_s, 0.0, 1e5)?;
+        range("faults.max_saturation_s", f.max_saturation_s, 0.0, 1e5)?;
+        if let Some(t) = f.sensor_nan_at_s {
+            range("faults.sensor_nan_at_s", t, 0.0, 1e5)?;
+        }
         let m = &self.metrics;
         positive("metrics.settle_window_s", m.settle_window_s)?;
         range("metrics.settle_s", m.settle_s, 0.0, 1e4)?;

@@ -11,6 +11,11 @@
 //! plant:    coupled axes with friction, coupling, ripple and load steps
 //! ```
 //!
+//! Faults end the run at once, keeping the trace so far: a non-finite
+//! measurement, command or state; with `faults.travel_end_is_fault` (the
+//! default), an axis at a travel end; a drive held at its current limit for
+//! longer than `faults.max_saturation_s`.
+//!
 //! Metrics (SPEC §2.5, eqs. 70–71) over the contour's duration, from the true
 //! table positions: T_i = d_m,i − d_i (µm), T = sqrt(T_x² + T_y²),
 //! m = mean T, σ = population std of T, max T, per-axis RMS.
@@ -23,6 +28,7 @@ use neuroctl_core::plants::xy_table::{XyInput, XyTable, X_ANGLE, Y_ANGLE};
 use neuroctl_core::real::all_finite;
 use neuroctl_core::rk4::Rk4;
 
+use crate::faults::SaturationWatch;
 use crate::trace::{Status, Trace};
 use crate::xy_scenario::{RateSet, XyScenario};
 
@@ -93,6 +99,9 @@ pub fn simulate(s: &XyScenario, law: Law) -> Trace {
     let dt = s.sim.dt_s;
     let n = s.sim.samples();
     let mut pending = [0.0f64; 2];
+    let f = &s.faults;
+    let mut saturation = [SaturationWatch::new(f.max_saturation_s), SaturationWatch::new(f.max_saturation_s)];
+    let ends = [params.x.travel_m * rad_per_m[0], params.y.travel_m * rad_per_m[1]];
     let mut trace = Trace::new(&COLUMNS);
     trace.reserve(n);
     for k in 0..n {
@@ -107,7 +116,14 @@ pub fn simulate(s: &XyScenario, law: Law) -> Trace {
                 rate_rad_s: r.vel[a] * rad_per_m[a],
                 accel_rad_s2: r.acc[a] * rad_per_m[a],
             };
-            let m = AxisMeasurement { angle_rad: quantize_angle(theta[a], q[a]), rate_rad_s: None };
+            let nan = a == 0 && f.sensor_nan_at_s.is_some_and(|t0| t >= t0);
+            let angle = if nan { f64::NAN } else { quantize_angle(theta[a], q[a]) };
+            if !angle.is_finite() {
+                trace.status =
+                    Status::Fault { reason: format!("non-finite measurement on {}", ["x", "y"][a]), t_s: t, sample: k };
+                return trace;
+            }
+            let m = AxisMeasurement { angle_rad: angle, rate_rad_s: None };
             let (ua, d) = ctrl[a].update(&reference, &m);
             u[a] = ua.clamp(-limit[a], limit[a]);
             diag[a] = d;
@@ -137,11 +153,27 @@ pub fn simulate(s: &XyScenario, law: Law) -> Trace {
                 diag[1].phi_norm,
             ],
         );
+        for a in 0..2 {
+            if let Some(why) = saturation[a].check(t, u[a].abs() >= limit[a]) {
+                trace.status = Status::Fault { reason: format!("{} {why}", ["x", "y"][a]), t_s: t, sample: k };
+                return trace;
+            }
+        }
         let input = XyInput { current_cmd_a: applied, load_nm: s.plant.loads_at(t) };
         rk.advance(&plant, t, &mut x, &input, dt, s.sim.n_sub);
         if !all_finite(&x) {
             trace.status = Status::Fault { reason: "non-finite plant state".into(), t_s: t + dt, sample: k + 1 };
             break;
+        }
+        if f.travel_end_is_fault {
+            for (a, &i) in [X_ANGLE, Y_ANGLE].iter().enumerate() {
+                if x[i] <= 0.0 || x[i] >= ends[a] {
+                    let d_mm = x[i] / rad_per_m[a] * 1e3;
+                    let reason = format!("{} axis at its travel end (d = {d_mm:.3} mm)", ["x", "y"][a]);
+                    trace.status = Status::Fault { reason, t_s: t + dt, sample: k + 1 };
+                    return trace;
+                }
+            }
         }
     }
     trace

@@ -422,6 +422,26 @@ impl Default for XyControllerConfig {
     }
 }
 
+/// `[faults]` for the X-Y table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct XyFaults {
+    /// An axis at a travel end is a fault (the stop is still modelled).
+    pub travel_end_is_fault: bool,
+    /// A drive held at its current limit for longer than this is a fault
+    /// (s); 0 disables the check.
+    pub max_saturation_s: f64,
+    /// Fault injection: the x encoder returns NaN from this time on (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_nan_at_s: Option<f64>,
+}
+
+impl Default for XyFaults {
+    fn default() -> Self {
+        Self { travel_end_is_fault: true, max_saturation_s: 0.0, sensor_nan_at_s: None }
+    }
+}
+
 /// A paper A scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -439,6 +459,9 @@ pub struct XyScenario {
     /// `[controller]`.
     #[serde(default)]
     pub controller: XyControllerConfig,
+    /// `[faults]`.
+    #[serde(default)]
+    pub faults: XyFaults,
 }
 
 impl XyScenario {
@@ -517,6 +540,10 @@ impl XyScenario {
                     &format!("must stay inside the {name} travel 0 .. {t} mm (plant.{name}.travel_mm)"),
                 ));
             }
+        }
+        range("faults.max_saturation_s", self.faults.max_saturation_s, 0.0, 1e5)?;
+        if let Some(t) = self.faults.sensor_nan_at_s {
+            range("faults.sensor_nan_at_s", t, 0.0, 1e5)?;
         }
         let c = &self.controller;
         for (axis, (alpha, ks, lambda)) in
