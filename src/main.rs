@@ -72,6 +72,49 @@ enum Command {
         #[arg(long)]
         filter: Option<String>,
     },
+    /// Monte Carlo or grid study over scenario keys, in parallel; writes
+    /// DIR/sweep.json, DIR/sweep.csv and DIR/figures/.
+    Sweep {
+        /// A built-in scenario name or a TOML file.
+        scenario: String,
+        /// The controller (default: the scenario's).
+        #[arg(long)]
+        controller: Option<String>,
+        /// KEY=DIST with DIST uniform:LO:HI, normal:MEAN:SD, scale:LO:HI or
+        /// list:A,B,C; K1+K2=DIST applies one draw to several keys (repeatable).
+        #[arg(long = "vary", value_name = "KEY=DIST", required = true)]
+        vary: Vec<String>,
+        /// A fixed override for every sample (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Number of random samples.
+        #[arg(long, default_value_t = 100, conflicts_with = "grid")]
+        samples: usize,
+        /// The Cartesian grid of every `list:` (all --vary must be lists).
+        #[arg(long)]
+        grid: bool,
+        /// The sweep seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output directory.
+        #[arg(long, default_value = "neuroctl-out/sweep")]
+        out: PathBuf,
+        /// Run only the I-th of N slices, e.g. 0/4 (join with sweep-merge).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+    },
+    /// Join the outputs of sharded sweeps into one.
+    SweepMerge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory of the merged sweep.
+        #[arg(long, default_value = "neuroctl-out/sweep")]
+        out: PathBuf,
+    },
     /// Run one experiment; write DIR/result.json and DIR/trace.csv.
     Run {
         /// A built-in scenario name or a TOML file.
@@ -95,6 +138,7 @@ enum Command {
 }
 
 mod reproduce;
+mod sweep_cmd;
 
 /// An error with its exit code.
 pub(crate) struct Failure {
@@ -141,6 +185,21 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             Ok(0)
         }
         Command::Reproduce { out, paper, jobs, quick } => reproduce::run(&out, &paper, jobs, quick),
+        Command::Sweep { scenario, controller, vary, set, samples, grid, seed, jobs, out, shard } => {
+            sweep_cmd::run(sweep_cmd::SweepArgs {
+                scenario,
+                controller,
+                vary,
+                set,
+                samples,
+                grid,
+                seed,
+                jobs,
+                out,
+                shard,
+            })
+        }
+        Command::SweepMerge { dirs, out } => sweep_cmd::merge(&dirs, &out),
         Command::Bench { json, filter } => {
             let results = neuroctl_sim::bench::run_benches(filter.as_deref(), &Default::default());
             if results.is_empty() {

@@ -3,7 +3,7 @@
 use neuroctl_sim::batch::Experiment;
 use neuroctl_sim::Trace;
 
-use crate::figures::{Figure, Panel, Series};
+use crate::figures::{Figure, Panel, Series, Style};
 use crate::paper;
 use crate::tables::{fmt_sig3, ratio, Cell, Row, Table};
 
@@ -264,7 +264,8 @@ fn col<'a>(t: &'a Trace, name: &str) -> &'a [f64] {
 }
 
 fn series(label: &str, x: &[f64], y: &[f64], color: usize, dashed: bool) -> Series {
-    Series { label: label.into(), x: x.to_vec(), y: y.to_vec(), color, dashed }
+    let style = if dashed { Style::Dashed } else { Style::Line };
+    Series { label: label.into(), x: x.to_vec(), y: y.to_vec(), color, style }
 }
 
 fn diff(a: &[f64], b: &[f64]) -> Vec<f64> {

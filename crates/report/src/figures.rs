@@ -27,8 +27,23 @@ pub struct Series {
     pub y: Vec<f64>,
     /// Colour index into the palette.
     pub color: usize,
-    /// Dashed (references).
-    pub dashed: bool,
+    /// How it is drawn.
+    pub style: Style,
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Style {
+    /// A solid line.
+    Line,
+    /// A dashed line (references).
+    Dashed,
+    /// Filled circles (scatter).
+    Points,
+    /// Crosses (failed samples).
+    Crosses,
+    /// Bars of this width centred on x, from 0 to y (histograms).
+    Bars(f64),
 }
 
 /// One panel (a chart).
@@ -117,10 +132,14 @@ fn bounds(panel: &Panel, plot_px: (f64, f64)) -> ((f64, f64), (f64, f64)) {
     let mut xr = (f64::INFINITY, f64::NEG_INFINITY);
     let mut yr = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &panel.series {
+        let half = if let Style::Bars(w) = s.style { 0.5 * w } else { 0.0 };
         for (&x, &y) in s.x.iter().zip(&s.y) {
             if x.is_finite() && y.is_finite() {
-                xr = (xr.0.min(x), xr.1.max(x));
+                xr = (xr.0.min(x - half), xr.1.max(x + half));
                 yr = (yr.0.min(y), yr.1.max(y));
+                if half > 0.0 {
+                    yr = (yr.0.min(0.0), yr.1);
+                }
             }
         }
     }
@@ -177,6 +196,8 @@ where
             .map_err(e)?;
         chart
             .configure_mesh()
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .x_desc(panel.x_label.as_str())
             .y_desc(panel.y_label.as_str())
             .label_style(("sans-serif", 13))
@@ -186,12 +207,27 @@ where
             .map_err(e)?;
         for s in &panel.series {
             let color = PALETTE[s.color % PALETTE.len()];
-            let pts = decimate(&s.x, &s.y, 1500);
-            let style = color.stroke_width(if s.dashed { 2 } else { 1 });
-            let anno = if s.dashed {
-                chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)).map_err(e)?
-            } else {
-                chart.draw_series(LineSeries::new(pts, style)).map_err(e)?
+            let anno = match s.style {
+                Style::Line | Style::Dashed => {
+                    let pts = decimate(&s.x, &s.y, 1500);
+                    let line = color.stroke_width(if s.style == Style::Dashed { 2 } else { 1 });
+                    if s.style == Style::Dashed {
+                        chart.draw_series(DashedLineSeries::new(pts, 6, 4, line)).map_err(e)?
+                    } else {
+                        chart.draw_series(LineSeries::new(pts, line)).map_err(e)?
+                    }
+                }
+                Style::Points => chart
+                    .draw_series(s.x.iter().zip(&s.y).map(|(x, y)| Circle::new((*x, *y), 3, color.mix(0.75).filled())))
+                    .map_err(e)?,
+                Style::Crosses => chart
+                    .draw_series(s.x.iter().zip(&s.y).map(|(x, y)| Cross::new((*x, *y), 5, color.stroke_width(2))))
+                    .map_err(e)?,
+                Style::Bars(w) => chart
+                    .draw_series(s.x.iter().zip(&s.y).map(|(x, y)| {
+                        Rectangle::new([(*x - 0.45 * w, 0.0), (*x + 0.45 * w, *y)], color.mix(0.7).filled())
+                    }))
+                    .map_err(e)?,
             };
             anno.label(s.label.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(2)));
@@ -207,6 +243,19 @@ where
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// An axis tick label: plain with up to 4 decimals, scientific for very
+/// small or large magnitudes.
+pub fn tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if v.abs() < 1e-3 || v.abs() >= 1e5 {
+        return format!("{v:.2e}");
+    }
+    let s = format!("{v:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// The figure as an SVG document.
@@ -255,6 +304,16 @@ mod tests {
     }
 
     #[test]
+    fn ticks_are_readable_at_every_magnitude() {
+        assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(2.5), "2.5");
+        assert_eq!(tick(80.0), "80");
+        assert_eq!(tick(0.0005), "5.00e-4");
+        assert_eq!(tick(9.5e-6), "9.50e-6");
+        assert_eq!(tick(123456.0), "1.23e5");
+    }
+
+    #[test]
     fn svg_has_the_title_axis_labels_and_legend() {
         let fig = Figure {
             name: "t".into(),
@@ -268,7 +327,7 @@ mod tests {
                     x: vec![0.0, 1.0],
                     y: vec![1.0, 2.0],
                     color: 0,
-                    dashed: true,
+                    style: Style::Dashed,
                 }],
                 equal_aspect: false,
             }],

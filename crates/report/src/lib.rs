@@ -12,6 +12,7 @@ pub mod build;
 pub mod figures;
 pub mod html;
 pub mod paper;
+pub mod sweep;
 pub mod tables;
 
 pub use build::{build, Provenance, Report};

@@ -27,6 +27,7 @@ pub mod reference;
 pub mod rng;
 pub mod run;
 pub mod scenario;
+pub mod sweep;
 pub mod trace;
 pub mod xy;
 pub mod xy_scenario;

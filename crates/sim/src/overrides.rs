@@ -26,7 +26,20 @@ pub fn parse_value(v: &str) -> toml::Value {
     }
 }
 
-/// Sets the dotted `key` in `table`, creating intermediate tables.
+/// One segment of a dotted key: a name, with an optional array index
+/// (`loads[0]`).
+fn segment(p: &str) -> Option<(&str, Option<usize>)> {
+    match p.split_once('[') {
+        None => Some((p, None)),
+        Some((name, rest)) => {
+            let idx = rest.strip_suffix(']')?.parse().ok()?;
+            Some((name, Some(idx)))
+        }
+    }
+}
+
+/// Sets the dotted `key` in `table`, creating intermediate tables. A
+/// segment may index an existing array of tables: `plant.loads[0].torque_nm`.
 pub fn apply(table: &mut toml::Table, key: &str, value: &str) -> Result<(), ScenarioError> {
     let err = |reason: &str| ScenarioError::Override { key: key.into(), reason: reason.into() };
     let parts: Vec<&str> = key.split('.').collect();
@@ -35,18 +48,47 @@ pub fn apply(table: &mut toml::Table, key: &str, value: &str) -> Result<(), Scen
     }
     let mut cur = table;
     for p in &parts[..parts.len() - 1] {
-        let entry = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let (name, idx) = segment(p).ok_or_else(|| err(&format!("`{p}` is not NAME or NAME[INDEX]")))?;
+        let entry = cur.entry(name.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = match (entry, idx) {
+            (toml::Value::Array(items), Some(i)) => {
+                let n = items.len();
+                items.get_mut(i).ok_or_else(|| err(&format!("`{name}` has {n} entries; no index {i}")))?
+            }
+            (e, None) => e,
+            (_, Some(_)) => return Err(err(&format!("`{name}` is not an array"))),
+        };
         cur = match entry {
             toml::Value::Table(t) => t,
             _ => return Err(err(&format!("`{p}` is a value, not a table"))),
         };
     }
     let last = parts[parts.len() - 1];
+    if segment(last).is_none_or(|(_, i)| i.is_some()) {
+        return Err(err("the last segment must be a key name"));
+    }
     if let Some(toml::Value::Table(_)) = cur.get(last) {
         return Err(err(&format!("`{key}` is a table; set one of its keys")));
     }
     cur.insert(last.to_string(), parse_value(value));
     Ok(())
+}
+
+/// The numeric value at the dotted `key` (with array indices) of `table`.
+pub fn get_number(table: &toml::Table, key: &str) -> Option<f64> {
+    let mut cur: &toml::Value = table.get(segment(key.split('.').next()?)?.0)?;
+    let parts: Vec<&str> = key.split('.').collect();
+    if let Some(i) = segment(parts[0])?.1 {
+        cur = cur.as_array()?.get(i)?;
+    }
+    for p in &parts[1..] {
+        let (name, idx) = segment(p)?;
+        cur = cur.as_table()?.get(name)?;
+        if let Some(i) = idx {
+            cur = cur.as_array()?.get(i)?;
+        }
+    }
+    cur.as_float().or_else(|| cur.as_integer().map(|i| i as f64))
 }
 
 #[cfg(test)]
@@ -72,6 +114,12 @@ mod tests {
         assert!(apply(&mut t, "plant", "1").is_err());
         assert!(apply(&mut t, "plant.mass_kg.x", "1").is_err());
         assert!(split("novalue").is_err());
+        let mut t: toml::Table = "[[plant.loads]]\naxis = 'x'\nt_s = 1.0\ntorque_nm = 0.3\n".parse().unwrap();
+        apply(&mut t, "plant.loads[0].torque_nm", "0.5").unwrap();
+        assert_eq!(get_number(&t, "plant.loads[0].torque_nm"), Some(0.5));
+        assert_eq!(get_number(&t, "plant.loads[0].t_s"), Some(1.0));
+        assert!(apply(&mut t, "plant.loads[3].torque_nm", "0.5").is_err());
+        assert!(apply(&mut t, "plant.loads[0]", "0.5").is_err());
         assert_eq!(split("a.b=1").unwrap(), ("a.b".into(), "1".into()));
     }
 }

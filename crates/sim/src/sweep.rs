@@ -1,0 +1,556 @@
+//! Monte Carlo and grid studies over a scenario's parameters (`neuroctl
+//! sweep`). Any key `neuroctl show` prints can be varied:
+//!
+//! ```text
+//! --vary KEY=uniform:LO:HI     uniform in [LO, HI]
+//! --vary KEY=normal:MEAN:SD    Gaussian
+//! --vary KEY=scale:LO:HI       the nominal value times a factor uniform in [LO, HI]
+//! --vary KEY=list:A,B,C        one of the values (random mode) / a grid axis (--grid)
+//! --vary K1+K2=scale:0.5:3     one draw applied to several keys (e.g. both axes' J)
+//! ```
+//!
+//! Sample i draws its parameters from a generator seeded by (sweep seed, i)
+//! and runs with `sim.seed` derived the same way, so a sweep is reproducible
+//! and its results do not depend on the order or the thread that ran them.
+//! `--shard I/N` runs only the I-th of N contiguous slices of the indices;
+//! shards merge into exactly the unsharded result.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::rng::Rng;
+
+/// A parameter distribution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Dist {
+    /// Uniform in [lo, hi].
+    Uniform(f64, f64),
+    /// Gaussian (mean, sd).
+    Normal(f64, f64),
+    /// Nominal × uniform factor in [lo, hi].
+    Scale(f64, f64),
+    /// One of these values.
+    List(Vec<f64>),
+}
+
+/// One `--vary`: the keys it sets (one draw for all) and the distribution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Vary {
+    /// The dotted keys.
+    pub keys: Vec<String>,
+    /// The distribution.
+    pub dist: Dist,
+}
+
+/// A sweep error: bad `--vary`, `--shard`, or an unusable scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A bad `--vary KEY=DIST`.
+    #[error("--vary {arg}: {reason}")]
+    Vary {
+        /// The argument.
+        arg: String,
+        /// Why.
+        reason: String,
+    },
+    /// Other bad arguments.
+    #[error("{0}")]
+    Args(String),
+    /// The scenario did not load.
+    #[error(transparent)]
+    Scenario(#[from] crate::ScenarioError),
+}
+
+fn nums(arg: &str, s: &str, n: usize) -> Result<Vec<f64>, SweepError> {
+    let v: Vec<f64> = s.split(':').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| {
+        SweepError::Vary { arg: arg.into(), reason: format!("`{s}` is not {n} numbers separated by ':'") }
+    })?;
+    if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+        return Err(SweepError::Vary {
+            arg: arg.into(),
+            reason: format!("`{s}` must be {n} finite numbers separated by ':'"),
+        });
+    }
+    Ok(v)
+}
+
+/// Parses `KEY=DIST` (keys are checked against the scenario later).
+pub fn parse_vary(arg: &str) -> Result<Vary, SweepError> {
+    let bad = |reason: &str| SweepError::Vary { arg: arg.into(), reason: reason.into() };
+    let (keys, dist) = arg.split_once('=').ok_or_else(|| bad("expected KEY=DIST, e.g. plant.mass_kg=scale:0.8:1.2"))?;
+    let keys: Vec<String> = keys.split('+').map(|k| k.trim().to_string()).collect();
+    if keys.iter().any(|k| k.is_empty()) {
+        return Err(bad("empty key"));
+    }
+    let (kind, rest) =
+        dist.split_once(':').ok_or_else(|| bad("expected uniform:LO:HI, normal:MEAN:SD, scale:LO:HI or list:A,B,C"))?;
+    let dist = match kind {
+        "uniform" | "scale" => {
+            let v = nums(arg, rest, 2)?;
+            if v[0] > v[1] {
+                return Err(bad("LO must not exceed HI"));
+            }
+            if kind == "uniform" {
+                Dist::Uniform(v[0], v[1])
+            } else {
+                Dist::Scale(v[0], v[1])
+            }
+        }
+        "normal" => {
+            let v = nums(arg, rest, 2)?;
+            if v[1] < 0.0 {
+                return Err(bad("SD must be ≥ 0"));
+            }
+            Dist::Normal(v[0], v[1])
+        }
+        "list" => {
+            let v: Result<Vec<f64>, _> = rest.split(',').map(|x| x.trim().parse::<f64>()).collect();
+            let v = v.map_err(|_| bad("list values must be numbers separated by ','"))?;
+            if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
+                return Err(bad("list values must be finite numbers"));
+            }
+            Dist::List(v)
+        }
+        other => return Err(bad(&format!("unknown distribution `{other}` (uniform, normal, scale, list)"))),
+    };
+    Ok(Vary { keys, dist })
+}
+
+/// Parses `--shard I/N` (0 ≤ I < N).
+pub fn parse_shard(s: &str) -> Result<(usize, usize), SweepError> {
+    let bad = || SweepError::Args(format!("--shard {s}: expected I/N with 0 ≤ I < N, e.g. 0/4"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// Everything that defines a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpec {
+    /// Built-in name or file path.
+    pub scenario: String,
+    /// The controller.
+    pub controller: String,
+    /// Fixed overrides applied to every sample.
+    pub set: Vec<(String, String)>,
+    /// The varied parameters.
+    pub vary: Vec<Vary>,
+    /// Random samples (ignored with `grid`).
+    pub samples: usize,
+    /// Cartesian grid of `list:` values.
+    pub grid: bool,
+    /// The sweep seed.
+    pub seed: u64,
+}
+
+/// One planned sample: its index and its parameter values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedSample {
+    /// Index in the whole sweep.
+    pub index: usize,
+    /// `(key, value)` for every varied key.
+    pub params: Vec<(String, f64)>,
+}
+
+/// The nominal values of the varied keys, checking that each exists and is numeric.
+fn nominals(spec: &SweepSpec) -> Result<BTreeMap<String, f64>, SweepError> {
+    let base = crate::load(&spec.scenario, &spec.set)?;
+    if !base.controllers().iter().any(|(n, _)| *n == spec.controller) {
+        return Err(SweepError::Args(format!(
+            "unknown controller `{}` for `{}`; available: {}",
+            spec.controller,
+            spec.scenario,
+            base.controllers().iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+        )));
+    }
+    let table: toml::Table = base.to_toml().parse().expect("a resolved scenario parses");
+    let mut out = BTreeMap::new();
+    for v in &spec.vary {
+        for k in &v.keys {
+            let n = crate::overrides::get_number(&table, k).ok_or_else(|| SweepError::Vary {
+                arg: k.clone(),
+                reason: "no such numeric key in the resolved scenario (`neuroctl show` lists them)".into(),
+            })?;
+            out.insert(k.clone(), n);
+        }
+    }
+    Ok(out)
+}
+
+fn draw(d: &Dist, rng: &mut Rng) -> f64 {
+    match d {
+        Dist::Uniform(lo, hi) | Dist::Scale(lo, hi) => lo + (hi - lo) * rng.uniform(),
+        Dist::Normal(m, sd) => m + sd * rng.normal(),
+        Dist::List(v) => v[((rng.uniform() * v.len() as f64) as usize).min(v.len() - 1)],
+    }
+}
+
+/// Plans every sample of the sweep (all indices; sharding selects later).
+pub fn plan(spec: &SweepSpec) -> Result<Vec<PlannedSample>, SweepError> {
+    if spec.vary.is_empty() {
+        return Err(SweepError::Args("give at least one --vary KEY=DIST".into()));
+    }
+    let nominal = nominals(spec)?;
+    let value = |v: &Vary, key: &str, x: f64| match v.dist {
+        Dist::Scale(..) => nominal[key] * x,
+        _ => x,
+    };
+    if spec.grid {
+        let mut axes = Vec::new();
+        for v in &spec.vary {
+            match &v.dist {
+                Dist::List(vals) => axes.push(vals.clone()),
+                _ => {
+                    return Err(SweepError::Vary {
+                        arg: v.keys.join("+"),
+                        reason: "--grid needs list:A,B,C for every varied key".into(),
+                    })
+                }
+            }
+        }
+        let total: usize = axes.iter().map(Vec::len).product();
+        return Ok((0..total)
+            .map(|index| {
+                let mut rem = index;
+                let mut params = Vec::new();
+                // The last --vary varies fastest.
+                let mut picks = vec![0; axes.len()];
+                for (a, vals) in axes.iter().enumerate().rev() {
+                    picks[a] = rem % vals.len();
+                    rem /= vals.len();
+                }
+                for (v, (vals, &p)) in spec.vary.iter().zip(axes.iter().zip(&picks)) {
+                    for k in &v.keys {
+                        params.push((k.clone(), value(v, k, vals[p])));
+                    }
+                }
+                PlannedSample { index, params }
+            })
+            .collect());
+    }
+    if spec.samples == 0 {
+        return Err(SweepError::Args("--samples must be at least 1".into()));
+    }
+    Ok((0..spec.samples)
+        .map(|index| {
+            let mut rng = Rng::for_stream(spec.seed, index as u64);
+            let mut params = Vec::new();
+            for v in &spec.vary {
+                let x = draw(&v.dist, &mut rng);
+                for k in &v.keys {
+                    params.push((k.clone(), value(v, k, x)));
+                }
+            }
+            PlannedSample { index, params }
+        })
+        .collect())
+}
+
+/// The indices of shard `i` of `n`: a contiguous slice.
+pub fn shard_range(total: usize, (i, n): (usize, usize)) -> std::ops::Range<usize> {
+    (i * total / n)..((i + 1) * total / n)
+}
+
+/// One sample's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleResult {
+    /// Index in the sweep.
+    pub index: usize,
+    /// The varied values.
+    pub params: BTreeMap<String, f64>,
+    /// "ok", "fault", or "invalid" (the drawn values failed validation).
+    pub status: String,
+    /// The fault or validation message.
+    pub reason: Option<String>,
+    /// The run's metrics (`null` when invalid).
+    pub metrics: serde_json::Value,
+}
+
+/// The seed of sample `index`'s run (63 bits, so it is a TOML integer).
+pub fn sample_seed(seed: u64, index: usize) -> u64 {
+    Rng::for_stream(seed ^ 0x5EED_5EED_5EED_5EED, index as u64).next_u64() >> 1
+}
+
+/// Runs one planned sample.
+pub fn run_sample(spec: &SweepSpec, p: &PlannedSample) -> SampleResult {
+    let mut ov = spec.set.clone();
+    ov.extend(p.params.iter().map(|(k, v)| (k.clone(), format!("{v:?}"))));
+    ov.push(("sim.seed".into(), sample_seed(spec.seed, p.index).to_string()));
+    let params = p.params.iter().cloned().collect();
+    let invalid = |reason: String| SampleResult {
+        index: p.index,
+        params: p.params.iter().cloned().collect(),
+        status: "invalid".into(),
+        reason: Some(reason),
+        metrics: serde_json::Value::Null,
+    };
+    let scenario = match crate::load(&spec.scenario, &ov) {
+        Ok(s) => s,
+        Err(e) => return invalid(e.to_string()),
+    };
+    match crate::run(&scenario, Some(&spec.controller)) {
+        Ok((r, _)) => {
+            SampleResult { index: p.index, params, status: r.status.into(), reason: r.fault, metrics: r.metrics }
+        }
+        Err(e) => invalid(e.to_string()),
+    }
+}
+
+/// The numeric metrics of one result, flattened: `levels` become
+/// `ss_max_sq_err_mm2@Nmm`; `None` where the metric is absent.
+pub fn flatten(metrics: &serde_json::Value) -> Vec<(String, Option<f64>)> {
+    let mut out = Vec::new();
+    let Some(obj) = metrics.as_object() else { return out };
+    for (k, v) in obj {
+        if k == "levels" {
+            for l in v.as_array().into_iter().flatten() {
+                let gap = l["gap_mm"].as_f64().unwrap_or(f64::NAN);
+                out.push((format!("ss_max_sq_err_mm2@{gap}mm"), l["ss_max_sq_err_mm2"].as_f64()));
+            }
+        } else if ["samples", "periods", "freq_hz", "reason", "status", "rate_set"].contains(&k.as_str()) {
+            continue;
+        } else if v.is_number() || v.is_null() {
+            out.push((k.clone(), v.as_f64()));
+        }
+    }
+    out
+}
+
+/// True when the sample faulted, was invalid, or failed a level or a sine.
+pub fn failed(s: &SampleResult) -> bool {
+    if s.status != "ok" {
+        return true;
+    }
+    let m = &s.metrics;
+    m.get("status").and_then(|v| v.as_str()).is_some_and(|v| v != "ok")
+        || m.get("levels").and_then(|l| l.as_array()).is_some_and(|l| l.iter().any(|x| x["status"] != "ok"))
+}
+
+/// Summary statistics of one metric.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Samples with a value.
+    pub count: usize,
+    /// Smallest.
+    pub min: f64,
+    /// Median (mean of the two middle values for an even count).
+    pub median: f64,
+    /// 95th percentile, linear interpolation between order statistics.
+    pub p95: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// Quantile q ∈ [0, 1] of sorted values, linear interpolation (the
+/// "linear" method of numpy and R type 7).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * q;
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+/// [`Stats`] of the values; `None` when there are none.
+pub fn stats(values: &[f64]) -> Option<Stats> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    Some(Stats { count: v.len(), min: v[0], median: quantile(&v, 0.5), p95: quantile(&v, 0.95), max: v[v.len() - 1] })
+}
+
+/// The sweep summary: per metric statistics, and the fractions of samples
+/// that faulted (or were invalid) and that failed (any failure).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Per metric, in name order.
+    pub metrics: BTreeMap<String, Option<Stats>>,
+    /// Fraction of samples whose run faulted or whose values were invalid.
+    pub fault_fraction: f64,
+    /// Fraction that faulted or failed a level (or the sine).
+    pub failed_fraction: f64,
+    /// Number of samples.
+    pub samples: usize,
+}
+
+/// The summary of `samples`.
+pub fn summarize(samples: &[SampleResult]) -> Summary {
+    let mut values: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for s in samples {
+        for (k, v) in flatten(&s.metrics) {
+            let e = values.entry(k).or_default();
+            if let Some(v) = v {
+                e.push(v);
+            }
+        }
+    }
+    let n = samples.len().max(1) as f64;
+    Summary {
+        metrics: values.into_iter().map(|(k, v)| (k, stats(&v))).collect(),
+        fault_fraction: samples.iter().filter(|s| s.status != "ok").count() as f64 / n,
+        failed_fraction: samples.iter().filter(|s| failed(s)).count() as f64 / n,
+        samples: samples.len(),
+    }
+}
+
+/// The `sweep.json` document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepOutput {
+    /// The scenario.
+    pub scenario: String,
+    /// The controller.
+    pub controller: String,
+    /// The sweep seed.
+    pub seed: u64,
+    /// The spec (varied keys and distributions, fixed overrides, sizes).
+    pub spec: SweepSpec,
+    /// `"I/N"` for a shard; absent for a whole or merged sweep.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub shard: Option<String>,
+    /// The samples, by index.
+    pub samples: Vec<SampleResult>,
+    /// Their summary.
+    pub summary: Summary,
+}
+
+impl SweepOutput {
+    /// Assembles the document (samples sorted by index).
+    pub fn new(spec: &SweepSpec, mut samples: Vec<SampleResult>, shard: Option<String>) -> Self {
+        samples.sort_by_key(|s| s.index);
+        let summary = summarize(&samples);
+        Self {
+            scenario: spec.scenario.clone(),
+            controller: spec.controller.clone(),
+            seed: spec.seed,
+            spec: spec.clone(),
+            shard,
+            samples,
+            summary,
+        }
+    }
+
+    /// `sweep.csv`: one row per sample — index, params, status, metrics.
+    pub fn to_csv(&self) -> String {
+        let mut keys: Vec<String> = self.samples.iter().flat_map(|s| s.params.keys().cloned()).collect();
+        keys.sort();
+        keys.dedup();
+        let mut metrics: Vec<String> = self.summary.metrics.keys().cloned().collect();
+        metrics.sort();
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header = vec!["index".to_string()];
+        header.extend(keys.iter().cloned());
+        header.push("status".into());
+        header.extend(metrics.iter().cloned());
+        let _ = w.write_record(&header);
+        for s in &self.samples {
+            let flat: BTreeMap<String, Option<f64>> = flatten(&s.metrics).into_iter().collect();
+            let mut row = vec![s.index.to_string()];
+            row.extend(keys.iter().map(|k| s.params.get(k).map(|v| v.to_string()).unwrap_or_default()));
+            row.push(s.status.clone());
+            row.extend(
+                metrics.iter().map(|m| flat.get(m).copied().flatten().map(|v| v.to_string()).unwrap_or_default()),
+            );
+            let _ = w.write_record(&row);
+        }
+        String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+    }
+}
+
+/// Merges shard outputs into the whole sweep; they must share the spec.
+pub fn merge(parts: Vec<SweepOutput>) -> Result<SweepOutput, SweepError> {
+    let first = parts.first().ok_or_else(|| SweepError::Args("sweep-merge needs at least one shard".into()))?;
+    let spec = first.spec.clone();
+    let mut samples: BTreeMap<usize, SampleResult> = BTreeMap::new();
+    for p in &parts {
+        if p.spec != spec {
+            return Err(SweepError::Args(
+                "shards come from different sweeps (scenario, controller, seed, --vary or --set differ)".into(),
+            ));
+        }
+        for s in &p.samples {
+            samples.insert(s.index, s.clone());
+        }
+    }
+    Ok(SweepOutput::new(&spec, samples.into_values().collect(), None))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distributions_parse_and_bad_ones_are_rejected() {
+        assert_eq!(parse_vary("plant.mass_kg=uniform:0.6:0.9").unwrap().dist, Dist::Uniform(0.6, 0.9));
+        assert_eq!(parse_vary("a=normal:1:0.1").unwrap().dist, Dist::Normal(1.0, 0.1));
+        assert_eq!(parse_vary("a+b=scale:0.5:3").unwrap().keys, vec!["a".to_string(), "b".to_string()]);
+        assert_eq!(parse_vary("a=list:1,2,3").unwrap().dist, Dist::List(vec![1.0, 2.0, 3.0]));
+        for bad in [
+            "a",
+            "a=uniform:1",
+            "a=uniform:2:1",
+            "a=normal:1:-1",
+            "a=gamma:1:2",
+            "a=list:",
+            "a=list:1,x",
+            "=scale:1:2",
+            "a=uniform:nan:1",
+        ] {
+            assert!(parse_vary(bad).is_err(), "{bad}");
+        }
+        assert_eq!(parse_shard("1/4").unwrap(), (1, 4));
+        for bad in ["4/4", "1", "a/b", "0/0"] {
+            assert!(parse_shard(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn statistics_are_right_on_known_inputs() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        let s = stats(&v).unwrap();
+        assert_eq!((s.count, s.min, s.max), (100, 1.0, 100.0));
+        assert!((s.median - 50.5).abs() < 1e-12);
+        // numpy.percentile(range(1, 101), 95) = 95.05
+        assert!((s.p95 - 95.05).abs() < 1e-12);
+        let s = stats(&[3.0, 1.0, 2.0]).unwrap();
+        assert_eq!((s.median, s.min, s.max), (2.0, 1.0, 3.0));
+        assert!((s.p95 - 2.9).abs() < 1e-12);
+        assert!(stats(&[]).is_none());
+    }
+
+    #[test]
+    fn summary_counts_faults_and_failed_levels() {
+        let ok = |i: usize, v: f64| SampleResult {
+            index: i,
+            params: BTreeMap::new(),
+            status: "ok".into(),
+            reason: None,
+            metrics: serde_json::json!({"levels": [{"gap_mm": 1.0, "status": "ok", "reason": null, "ss_max_sq_err_mm2": v}]}),
+        };
+        let mut samples = vec![ok(0, 1.0), ok(1, 3.0)];
+        samples.push(SampleResult { status: "fault".into(), metrics: serde_json::json!({"levels": []}), ..ok(2, 0.0) });
+        samples.push(SampleResult {
+            metrics: serde_json::json!({"levels": [{"gap_mm": 1.0, "status": "failed", "reason": "x", "ss_max_sq_err_mm2": null}]}),
+            ..ok(3, 0.0)
+        });
+        let s = summarize(&samples);
+        assert_eq!(s.samples, 4);
+        assert!((s.fault_fraction - 0.25).abs() < 1e-12);
+        assert!((s.failed_fraction - 0.5).abs() < 1e-12);
+        let st = s.metrics["ss_max_sq_err_mm2@1mm"].clone().unwrap();
+        assert_eq!((st.count, st.min, st.median, st.max), (2, 1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn shards_partition_the_indices() {
+        let total = 1003;
+        let mut all = Vec::new();
+        for i in 0..7 {
+            all.extend(shard_range(total, (i, 7)));
+        }
+        assert_eq!(all, (0..total).collect::<Vec<_>>());
+    }
+}
