@@ -119,7 +119,7 @@ pub fn run(a: SweepArgs) -> Result<u8, Failure> {
                 let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                 match &bar {
                     Some(b) => b.inc(1),
-                    None if n % 100 == 0 || n == todo.len() => eprintln!("[{n}/{}] samples", todo.len()),
+                    None if n.is_multiple_of(100) || n == todo.len() => eprintln!("[{n}/{}] samples", todo.len()),
                     None => {}
                 }
                 Some(r)
