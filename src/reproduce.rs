@@ -103,6 +103,22 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
         return Ok(130);
     }
 
+    // The robustness studies: Monte Carlo sweeps over the plants' uncertainty.
+    let specs = neuroctl_sim::batch::robustness_specs(which, quick);
+    let sweeps = neuroctl_sim::batch::run_sweeps(&specs, threads, cancel).map_err(internal)?;
+    if cancel.load(std::sync::atomic::Ordering::SeqCst) {
+        eprintln!("interrupted during the robustness sweeps; no report written");
+        return Ok(130);
+    }
+    let robust_dir = out.join("robustness");
+    std::fs::create_dir_all(&robust_dir).with_context(|| format!("cannot create {}", robust_dir.display())).map_err(internal)?;
+    for s in &sweeps {
+        let json = serde_json::to_vec_pretty(s).map_err(internal)?;
+        let path = robust_dir.join(format!("{}--{}.json", s.scenario, s.controller));
+        write_atomic(&path, |w| w.write_all(&json)).with_context(|| format!("cannot write {}", path.display())).map_err(internal)?;
+    }
+    eprintln!("robustness: {} sweeps, {} samples", sweeps.len(), sweeps.iter().map(|s| s.samples.len()).sum::<usize>());
+
     let results: Vec<_> = experiments.iter().map(|e| &e.result).collect();
     let json = serde_json::to_string_pretty(&serde_json::json!({ "experiments": results }))
         .context("serializing results.json")
@@ -118,7 +134,7 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
         wall_s: started.elapsed().as_secs_f64(),
         quick,
     };
-    let report = neuroctl_report::build(&experiments, provenance);
+    let report = neuroctl_report::build(&experiments, &sweeps, provenance);
     neuroctl_report::write(out, &report).map_err(|e| internal(anyhow!(e)))?;
     let path = out.join("results.json");
     write_atomic(&path, |w| {
@@ -130,6 +146,9 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
 
     for s in &report.sections {
         println!("{}", s.table.to_markdown());
+    }
+    for s in &report.robust {
+        println!("{}\n{}\n", s.table.to_markdown(), s.paragraph);
     }
     let faults = experiments.iter().filter(|e| e.result.status == "fault").count();
     println!(

@@ -27,7 +27,7 @@ const BASE: [&str; 10] = [
     "sim.duration_s=3.5",
 ];
 
-fn sweep(extra: &[&str], out: &PathBuf) -> Output {
+fn sweep(extra: &[&str], out: &std::path::Path) -> Output {
     let mut args: Vec<&str> = BASE.to_vec();
     args.extend(["--set", "metrics.settle_s=0.5", "--samples", "24", "--seed", "9"]);
     args.extend(extra);

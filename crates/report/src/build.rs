@@ -36,6 +36,8 @@ pub struct Section {
 pub struct Report {
     /// Tables with their paragraphs, in order.
     pub sections: Vec<Section>,
+    /// The robustness studies, one per paper.
+    pub robust: Vec<crate::robust::RobustSection>,
     /// The figures, in order.
     pub figures: Vec<Figure>,
     /// What produced it.
@@ -510,10 +512,11 @@ fn paper_b_figures(exps: &[Experiment], out: &mut Vec<Figure>) {
 }
 
 /// Builds the report from the experiments that ran (either paper or both).
-pub fn build(exps: &[Experiment], provenance: Provenance) -> Report {
+pub fn build(exps: &[Experiment], sweeps: &[neuroctl_sim::sweep::SweepOutput], provenance: Provenance) -> Report {
     let sections = [table1(exps), table2(exps), table3(exps)].into_iter().flatten().collect();
+    let robust = [crate::robust::paper_a(sweeps), crate::robust::paper_b(sweeps)].into_iter().flatten().collect();
     let mut figures = Vec::new();
     paper_a_figures(exps, &mut figures);
     paper_b_figures(exps, &mut figures);
-    Report { sections, figures, provenance }
+    Report { sections, robust, figures, provenance }
 }

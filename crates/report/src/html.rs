@@ -70,6 +70,19 @@ pub fn to_html(r: &Report) -> Result<String, String> {
         h.push_str("</div>\n");
         h.push_str(&format!("<p>{}</p>\n", prose(&s.paragraph)));
     }
+    if !r.robust.is_empty() {
+        h.push_str("<h2>Robustness</h2>\n");
+        for s in &r.robust {
+            h.push_str("<div class=\"scroll\">");
+            h.push_str(&s.table.to_html());
+            h.push_str("</div>\n");
+            h.push_str(&format!("<p>{}</p>\n", prose(&s.paragraph)));
+            let svg = render_svg(&s.figure)?;
+            h.push_str(&format!("<figure id=\"{}\">\n", esc(&s.figure.name)));
+            h.push_str(inline_svg(&svg));
+            h.push_str(&format!("\n<figcaption>{} (<code>figures/{}.svg</code>)</figcaption></figure>\n", esc(&s.figure.title), esc(&s.figure.name)));
+        }
+    }
     h.push_str("<h2>Figures</h2>\n");
     for f in &r.figures {
         let svg = render_svg(f)?;
@@ -102,6 +115,13 @@ pub fn to_markdown(r: &Report) -> String {
     for s in &r.sections {
         m.push_str(&s.table.to_markdown());
         m.push_str(&format!("\n{}\n\n", s.paragraph));
+    }
+    if !r.robust.is_empty() {
+        m.push_str("## Robustness\n\n");
+        for s in &r.robust {
+            m.push_str(&s.table.to_markdown());
+            m.push_str(&format!("\n{}\n\n![{}](figures/{}.png)\n\n", s.paragraph, s.figure.title, s.figure.name));
+        }
     }
     m.push_str("## Figures\n\n");
     for f in &r.figures {

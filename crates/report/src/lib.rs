@@ -12,6 +12,7 @@ pub mod build;
 pub mod figures;
 pub mod html;
 pub mod paper;
+pub mod robust;
 pub mod sweep;
 pub mod tables;
 
@@ -27,7 +28,7 @@ use neuroctl_sim::io::write_atomic;
 pub fn write(dir: &Path, report: &Report) -> Result<(), String> {
     let figs = dir.join("figures");
     std::fs::create_dir_all(&figs).map_err(|e| format!("{}: {e}", figs.display()))?;
-    for f in &report.figures {
+    for f in report.figures.iter().chain(report.robust.iter().map(|r| &r.figure)) {
         let svg = figures::render_svg(f)?;
         let path = figs.join(format!("{}.svg", f.name));
         write_atomic(&path, |w| w.write_all(svg.as_bytes())).map_err(|e| format!("{}: {e}", path.display()))?;

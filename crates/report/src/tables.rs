@@ -159,6 +159,63 @@ impl Table {
     }
 }
 
+/// A plain table of our numbers (no paper column), e.g. the robustness
+/// studies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlainTable {
+    /// The caption.
+    pub caption: String,
+    /// Column headers (the first is the row label's).
+    pub columns: Vec<String>,
+    /// Rows of formatted cells (the first is the label).
+    pub rows: Vec<Vec<String>>,
+}
+
+impl PlainTable {
+    /// As HTML.
+    pub fn to_html(&self) -> String {
+        let mut h = format!("<table class=\"cmp\">\n<caption>{}</caption>\n<thead><tr>", esc(&self.caption));
+        for c in &self.columns {
+            h.push_str(&format!("<th>{}</th>", esc(c)));
+        }
+        h.push_str("</tr></thead>\n<tbody>\n");
+        for r in &self.rows {
+            h.push_str("<tr>");
+            for (i, c) in r.iter().enumerate() {
+                if i == 0 {
+                    h.push_str(&format!("<th>{}</th>", esc(c)));
+                } else {
+                    h.push_str(&format!("<td class=\"ours\">{}</td>", esc(c)));
+                }
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</tbody></table>\n");
+        h
+    }
+
+    /// As Markdown.
+    pub fn to_markdown(&self) -> String {
+        let mut m = format!("**{}**\n\n|", self.caption);
+        for c in &self.columns {
+            m.push_str(&format!(" {c} |"));
+        }
+        m.push_str("\n|");
+        for _ in &self.columns {
+            m.push_str("---|");
+        }
+        m.push('\n');
+        for r in &self.rows {
+            m.push('|');
+            for c in r {
+                m.push_str(&format!(" {c} |"));
+            }
+            m.push('\n');
+        }
+        m
+    }
+}
+
 /// The paper's numbers are printed as the paper prints them (up to 4
 /// decimals), not re-rounded.
 fn fmt_sig3_paper(v: Option<f64>) -> String {
@@ -233,6 +290,17 @@ mod tests {
         let m = t.to_markdown();
         assert!(m.contains("| RBF | 0.0011 / 0.000472 | 0.0013 / N/A (ball fell) |"), "{m}");
         assert!(m.contains("| *PID / RBF* | 2.00× / 2.00× | 3.15× / N/A |"), "{m}");
+    }
+
+    #[test]
+    fn plain_tables_render_every_cell() {
+        let t = PlainTable {
+            caption: "R".into(),
+            columns: vec!["controller".into(), "median".into()],
+            rows: vec![vec!["pid".into(), "0.5".into()]],
+        };
+        assert!(t.to_html().contains("<th>pid</th><td class=\"ours\">0.5</td>"));
+        assert!(t.to_markdown().contains("| pid | 0.5 |"));
     }
 
     #[test]
