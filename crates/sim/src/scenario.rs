@@ -479,7 +479,7 @@ impl Default for ConstantConfig {
 /// that one sample changes a gain by `ΔK_X / K_X = c · e · J · x_X` (mm²/V).
 ///
 /// SPEC §3.2 leaves η_P, η_I, η_D open "so that the adaptation visibly
-/// acts". With c = 1 a positioning run raises k_i by 27 % over the 7 → 3 mm
+/// acts". With c = 1 a positioning run raises k_i by 28 % over the 7 → 3 mm
 /// levels (at lift-off) and moves k_p, k_d by ~2 %, visibly in the
 /// gain plots (Fig. 13/20); c = 0.1 keeps the gains within a few percent;
 /// c = 10 drives k_p, k_i up by orders of magnitude at the low gaps and
