@@ -111,11 +111,15 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
         return Ok(130);
     }
     let robust_dir = out.join("robustness");
-    std::fs::create_dir_all(&robust_dir).with_context(|| format!("cannot create {}", robust_dir.display())).map_err(internal)?;
+    std::fs::create_dir_all(&robust_dir)
+        .with_context(|| format!("cannot create {}", robust_dir.display()))
+        .map_err(internal)?;
     for s in &sweeps {
         let json = serde_json::to_vec_pretty(s).map_err(internal)?;
         let path = robust_dir.join(format!("{}--{}.json", s.scenario, s.controller));
-        write_atomic(&path, |w| w.write_all(&json)).with_context(|| format!("cannot write {}", path.display())).map_err(internal)?;
+        write_atomic(&path, |w| w.write_all(&json))
+            .with_context(|| format!("cannot write {}", path.display()))
+            .map_err(internal)?;
     }
     eprintln!("robustness: {} sweeps, {} samples", sweeps.len(), sweeps.iter().map(|s| s.samples.len()).sum::<usize>());
 

@@ -80,7 +80,11 @@ pub fn to_html(r: &Report) -> Result<String, String> {
             let svg = render_svg(&s.figure)?;
             h.push_str(&format!("<figure id=\"{}\">\n", esc(&s.figure.name)));
             h.push_str(inline_svg(&svg));
-            h.push_str(&format!("\n<figcaption>{} (<code>figures/{}.svg</code>)</figcaption></figure>\n", esc(&s.figure.title), esc(&s.figure.name)));
+            h.push_str(&format!(
+                "\n<figcaption>{} (<code>figures/{}.svg</code>)</figcaption></figure>\n",
+                esc(&s.figure.title),
+                esc(&s.figure.name)
+            ));
         }
     }
     h.push_str("<h2>Figures</h2>\n");

@@ -74,7 +74,8 @@ fn scatter(o: &SweepOutput, param: &str, nominal: f64, metric: &str, label: &str
 /// Paper A: `xy-window` with J, friction and a load step varied.
 pub fn paper_a(outs: &[SweepOutput]) -> Option<RobustSection> {
     let ctrls = ["rrnn-smc", "rnn", "smc-pid"];
-    let found: Vec<(&str, &SweepOutput)> = ctrls.iter().filter_map(|c| find(outs, "xy-window", c).map(|o| (*c, o))).collect();
+    let found: Vec<(&str, &SweepOutput)> =
+        ctrls.iter().filter_map(|c| find(outs, "xy-window", c).map(|o| (*c, o))).collect();
     if found.is_empty() {
         return None;
     }
@@ -84,7 +85,15 @@ pub fn paper_a(outs: &[SweepOutput]) -> Option<RobustSection> {
         let (med, p95, max) = stat(o, "mean_um");
         let (_, sp95, _) = stat(o, "std_um");
         let (_, mp95, _) = stat(o, "max_um");
-        rows.push(vec![c.to_string(), fmt_sig3(med), fmt_sig3(p95), fmt_sig3(max), fmt_sig3(sp95), fmt_sig3(mp95), pct(o.summary.failed_fraction)]);
+        rows.push(vec![
+            c.to_string(),
+            fmt_sig3(med),
+            fmt_sig3(p95),
+            fmt_sig3(max),
+            fmt_sig3(sp95),
+            fmt_sig3(mp95),
+            pct(o.summary.failed_fraction),
+        ]);
     }
     let table = PlainTable {
         caption: format!(
@@ -133,7 +142,13 @@ pub fn paper_a(outs: &[SweepOutput]) -> Option<RobustSection> {
         for (i, (c, o)) in found.iter().enumerate() {
             series.extend(scatter(o, param, nominal, "mean_um", c, i + 1));
         }
-        panels.push(Panel { title: title.into(), x_label: "factor".into(), y_label: "mean T (µm)".into(), series, equal_aspect: false });
+        panels.push(Panel {
+            title: title.into(),
+            x_label: "factor".into(),
+            y_label: "mean T (µm)".into(),
+            series,
+            equal_aspect: false,
+        });
     }
     Some(RobustSection {
         table,
@@ -150,8 +165,10 @@ pub fn paper_a(outs: &[SweepOutput]) -> Option<RobustSection> {
 /// Paper B: mass and force constant ± 20 %, sensor noise × 3.
 pub fn paper_b(outs: &[SweepOutput]) -> Option<RobustSection> {
     let ctrls = ["rbf-pid", "pid"];
-    let pos: Vec<(&str, &SweepOutput)> = ctrls.iter().filter_map(|c| find(outs, "maglev-positioning", c).map(|o| (*c, o))).collect();
-    let sine: Vec<(&str, &SweepOutput)> = ctrls.iter().filter_map(|c| find(outs, "maglev-sine-10hz", c).map(|o| (*c, o))).collect();
+    let pos: Vec<(&str, &SweepOutput)> =
+        ctrls.iter().filter_map(|c| find(outs, "maglev-positioning", c).map(|o| (*c, o))).collect();
+    let sine: Vec<(&str, &SweepOutput)> =
+        ctrls.iter().filter_map(|c| find(outs, "maglev-sine-10hz", c).map(|o| (*c, o))).collect();
     if pos.is_empty() || sine.is_empty() {
         return None;
     }
@@ -193,7 +210,9 @@ pub fn paper_b(outs: &[SweepOutput]) -> Option<RobustSection> {
         ],
         rows,
     };
-    let get = |v: &[(&str, &SweepOutput)], c: &str, m: &str| v.iter().find(|(k, _)| *k == c).map(|(_, o)| (stat(o, m).0, failed_fraction(o, m)));
+    let get = |v: &[(&str, &SweepOutput)], c: &str, m: &str| {
+        v.iter().find(|(k, _)| *k == c).map(|(_, o)| (stat(o, m).0, failed_fraction(o, m)))
+    };
     let mut claims = Vec::new();
     for (v, m, label) in [(&pos, m1, "at 1 mm"), (&pos, m4, "at 4 mm"), (&sine, ms, "on the 10 Hz sine")] {
         if let (Some((rm, rf)), Some((pm, pf))) = (get(v, "rbf-pid", m), get(v, "pid", m)) {
@@ -215,12 +234,20 @@ pub fn paper_b(outs: &[SweepOutput]) -> Option<RobustSection> {
         if holds { "holds" } else { "does not hold" }
     );
     let mut panels = Vec::new();
-    for (v, m, title) in [(&pos, m4, "(a) 4 mm level against the mass factor"), (&sine, ms, "(b) 10 Hz sine against the mass factor")] {
+    for (v, m, title) in
+        [(&pos, m4, "(a) 4 mm level against the mass factor"), (&sine, ms, "(b) 10 Hz sine against the mass factor")]
+    {
         let mut series = Vec::new();
         for (i, (c, o)) in v.iter().enumerate() {
             series.extend(scatter(o, "plant.mass_kg", 0.75, m, c, i + 1));
         }
-        panels.push(Panel { title: title.into(), x_label: "m / m_nominal".into(), y_label: "ss max sq err (mm²)".into(), series, equal_aspect: false });
+        panels.push(Panel {
+            title: title.into(),
+            x_label: "m / m_nominal".into(),
+            y_label: "ss max sq err (mm²)".into(),
+            series,
+            equal_aspect: false,
+        });
     }
     Some(RobustSection {
         table,

@@ -481,9 +481,8 @@ impl Default for ConstantConfig {
 /// SPEC §3.2 leaves η_P, η_I, η_D open "so that the adaptation visibly
 /// acts". With c = 1 a positioning run raises k_i by 28 % over the 7 → 3 mm
 /// levels (at lift-off) and moves k_p, k_d by ~2 %, visibly in the
-/// gain plots (Fig. 13/20); c = 0.1 keeps the gains within a few percent;
-/// c = 10 drives k_p, k_i up by orders of magnitude at the low gaps and
-/// loses the 3 mm level. The README's tables use c = 1.
+/// gain plots (Fig. 13/20); c = 0.1 keeps the gains within 4 %; c = 10
+/// quadruples k_i before 3 mm and loses the 3 mm level. The README's tables use c = 1.
 pub const RELATIVE_TUNING_RATE: f64 = 1.0;
 
 impl Default for TuningConfig {
