@@ -11,7 +11,6 @@ use neuroctl_core::control::Controller;
 use neuroctl_core::plants::maglev::{volts_from_gap_mm, Maglev};
 use neuroctl_core::plants::xy_table::{XyInput, XyTable};
 use neuroctl_core::rk4::Rk4;
-use neuroctl_sim::Scenario;
 
 struct Counting;
 
@@ -43,17 +42,11 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 }
 
 fn maglev() -> neuroctl_sim::scenario::MaglevScenario {
-    match neuroctl_sim::load("maglev-sine-10hz", &[]).unwrap() {
-        Scenario::Maglev(s) => s,
-        Scenario::XyTable(_) => unreachable!(),
-    }
+    neuroctl_sim::load_maglev("maglev-sine-10hz").unwrap()
 }
 
 fn xy() -> neuroctl_sim::xy_scenario::XyScenario {
-    match neuroctl_sim::load("xy-window", &[]).unwrap() {
-        Scenario::XyTable(s) => s,
-        Scenario::Maglev(_) => unreachable!(),
-    }
+    neuroctl_sim::load_xy("xy-window").unwrap()
 }
 
 #[test]

@@ -25,17 +25,11 @@ fn any_value() -> impl Strategy<Value = f64> {
 }
 
 fn maglev() -> neuroctl_sim::scenario::MaglevScenario {
-    match neuroctl_sim::load("maglev-sine-10hz", &[]).unwrap() {
-        Scenario::Maglev(s) => s,
-        Scenario::XyTable(_) => unreachable!(),
-    }
+    neuroctl_sim::load_maglev("maglev-sine-10hz").unwrap()
 }
 
 fn xy() -> neuroctl_sim::xy_scenario::XyScenario {
-    match neuroctl_sim::load("xy-window", &[]).unwrap() {
-        Scenario::XyTable(s) => s,
-        Scenario::Maglev(_) => unreachable!(),
-    }
+    neuroctl_sim::load_xy("xy-window").unwrap()
 }
 
 proptest! {

@@ -46,6 +46,18 @@ fn inline_svg(svg: &str) -> &str {
     }
 }
 
+/// A figure inline as SVG, with its caption.
+fn figure_html(f: &crate::figures::Figure) -> Result<String, String> {
+    let svg = render_svg(f)?;
+    Ok(format!(
+        "<figure id=\"{}\">\n{}\n<figcaption>{} (<code>figures/{}.svg</code>)</figcaption></figure>\n",
+        esc(&f.name),
+        inline_svg(&svg),
+        esc(&f.title),
+        esc(&f.name)
+    ))
+}
+
 /// The HTML report.
 pub fn to_html(r: &Report) -> Result<String, String> {
     let p = &r.provenance;
@@ -77,26 +89,12 @@ pub fn to_html(r: &Report) -> Result<String, String> {
             h.push_str(&s.table.to_html());
             h.push_str("</div>\n");
             h.push_str(&format!("<p>{}</p>\n", prose(&s.paragraph)));
-            let svg = render_svg(&s.figure)?;
-            h.push_str(&format!("<figure id=\"{}\">\n", esc(&s.figure.name)));
-            h.push_str(inline_svg(&svg));
-            h.push_str(&format!(
-                "\n<figcaption>{} (<code>figures/{}.svg</code>)</figcaption></figure>\n",
-                esc(&s.figure.title),
-                esc(&s.figure.name)
-            ));
+            h.push_str(&figure_html(&s.figure)?);
         }
     }
     h.push_str("<h2>Figures</h2>\n");
     for f in &r.figures {
-        let svg = render_svg(f)?;
-        h.push_str(&format!("<figure id=\"{}\">\n", esc(&f.name)));
-        h.push_str(inline_svg(&svg));
-        h.push_str(&format!(
-            "\n<figcaption>{} (<code>figures/{}.svg</code>)</figcaption></figure>\n",
-            esc(&f.title),
-            esc(&f.name)
-        ));
+        h.push_str(&figure_html(f)?);
     }
     h.push_str("<h2>Provenance</h2>\n<pre>");
     h.push_str(&esc(&format!(

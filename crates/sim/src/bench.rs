@@ -20,7 +20,7 @@ use neuroctl_core::Real;
 
 use crate::quantize::quantize;
 use crate::rng::Rng;
-use crate::scenario::{MaglevScenario, Scenario};
+use crate::scenario::MaglevScenario;
 use crate::xy_scenario::XyScenario;
 
 /// One benchmark's result.
@@ -88,17 +88,11 @@ pub fn time_per_op<F: FnMut(usize)>(name: &str, cfg: &BenchConfig, mut op: F) ->
 }
 
 fn maglev(name: &str) -> MaglevScenario {
-    match crate::load(name, &[]).expect("built-in scenario") {
-        Scenario::Maglev(s) => s,
-        Scenario::XyTable(_) => unreachable!("{name} is a maglev scenario"),
-    }
+    crate::load_maglev(name).expect("a built-in maglev scenario")
 }
 
 fn xy(name: &str) -> XyScenario {
-    match crate::load(name, &[]).expect("built-in scenario") {
-        Scenario::XyTable(s) => s,
-        Scenario::Maglev(_) => unreachable!("{name} is an xy scenario"),
-    }
+    crate::load_xy(name).expect("a built-in X-Y scenario")
 }
 
 /// 4096 sensor voltages of a ball moving about 4 mm (a realistic input).

@@ -53,3 +53,19 @@ pub fn load(spec: &str, overrides: &[(String, String)]) -> Result<Scenario, Scen
     })?;
     Scenario::parse(spec, &text, overrides)
 }
+
+/// Loads a paper B (maglev) scenario by name or path.
+pub fn load_maglev(spec: &str) -> Result<scenario::MaglevScenario, ScenarioError> {
+    match load(spec, &[])? {
+        Scenario::Maglev(s) => Ok(s),
+        Scenario::XyTable(_) => Err(ScenarioError::Unknown(format!("{spec} (not a maglev scenario)"))),
+    }
+}
+
+/// Loads a paper A (X-Y table) scenario by name or path.
+pub fn load_xy(spec: &str) -> Result<xy_scenario::XyScenario, ScenarioError> {
+    match load(spec, &[])? {
+        Scenario::XyTable(s) => Ok(s),
+        Scenario::Maglev(_) => Err(ScenarioError::Unknown(format!("{spec} (not an X-Y table scenario)"))),
+    }
+}
