@@ -238,7 +238,7 @@ fn xy_scenarios_run_with_every_paper_a_controller() {
     let csv = std::fs::read_to_string(dir.join("xy-circle-rrnn-smc/trace.csv")).unwrap();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "t_s,x_ref_um,x_um,y_ref_um,y_um,contour_err_um,x_u_a,y_u_a,x_s_rad_s,y_s_rad_s,x_h_hat_a,y_h_hat_a,x_phi_norm_a,y_phi_norm_a"
+        "t_s,x_ref_um,x_um,x_enc_um,y_ref_um,y_um,y_enc_um,contour_err_um,x_u_a,y_u_a,x_s_rad_s,y_s_rad_s,x_h_hat_a,y_h_hat_a,x_phi_norm_a,y_phi_norm_a"
     );
 }
 

@@ -16,6 +16,10 @@
 //! default), an axis at a travel end; a drive held at its current limit for
 //! longer than `faults.max_saturation_s`.
 //!
+//! The trace has, per axis, the commanded (`x_ref_um`), true (`x_um`) and
+//! encoder-measured (`x_enc_um`) table positions, U, S, Ĥ and ‖Φ‖, and the
+//! contour error T.
+//!
 //! Metrics (SPEC §2.5, eqs. 70–71) over the contour's duration, from the true
 //! table positions: T_i = d_m,i − d_i (µm), T = sqrt(T_x² + T_y²),
 //! m = mean T, σ = population std of T, max T, per-axis RMS.
@@ -36,11 +40,13 @@ use crate::xy_scenario::{RateSet, XyScenario};
 pub const HIDDEN: usize = 10;
 
 /// The trace columns after `t_s`.
-pub const COLUMNS: [(&str, &str); 13] = [
+pub const COLUMNS: [(&str, &str); 15] = [
     ("x_ref", "um"),
     ("x", "um"),
+    ("x_enc", "um"),
     ("y_ref", "um"),
     ("y", "um"),
+    ("y_enc", "um"),
     ("contour_err", "um"),
     ("x_u", "a"),
     ("y_u", "a"),
@@ -109,6 +115,7 @@ pub fn simulate(s: &XyScenario, law: Law) -> Trace {
         let r = contour.at(t);
         let theta = [x[X_ANGLE], x[Y_ANGLE]];
         let mut u = [0.0; 2];
+        let mut enc = [0.0; 2];
         let mut diag = [Default::default(); 2];
         for a in 0..2 {
             let reference = AxisReference {
@@ -123,6 +130,7 @@ pub fn simulate(s: &XyScenario, law: Law) -> Trace {
                     Status::Fault { reason: format!("non-finite measurement on {}", ["x", "y"][a]), t_s: t, sample: k };
                 return trace;
             }
+            enc[a] = angle / rad_per_m[a] * 1e6;
             let m = AxisMeasurement { angle_rad: angle, rate_rad_s: None };
             let (ua, d) = ctrl[a].update(&reference, &m);
             u[a] = ua.clamp(-limit[a], limit[a]);
@@ -140,8 +148,10 @@ pub fn simulate(s: &XyScenario, law: Law) -> Trace {
             &[
                 r.pos[0] * 1e6,
                 um(0),
+                enc[0],
                 r.pos[1] * 1e6,
                 um(1),
+                enc[1],
                 (tx * tx + ty * ty).sqrt(),
                 u[0],
                 u[1],
