@@ -304,6 +304,18 @@ fn print_summary(r: &RunResult, wall_s: f64, sim_s: f64, out: &Path) {
                 reason
             );
         }
+    } else if m.get("mean_um").is_some() {
+        println!("  contour error (µm), eqs. 70–71, network rates: {}", m["rate_set"].as_str().unwrap_or(""));
+        println!("  {:>10} {:>10} {:>10} {:>10} {:>10}", "mean", "std", "max", "rms x", "rms y");
+        let v = |k: &str| m[k].as_f64().map(|x| format!("{x:.3}")).unwrap_or_else(|| "N/A".into());
+        println!(
+            "  {:>10} {:>10} {:>10} {:>10} {:>10}",
+            v("mean_um"),
+            v("std_um"),
+            v("max_um"),
+            v("rms_x_um"),
+            v("rms_y_um")
+        );
     } else if let Some(f) = m.get("freq_hz") {
         println!(
             "  sine {} Hz: ss max sq err = {} mm² over {} periods ({})",
