@@ -79,6 +79,13 @@ pub fn quick_overrides(name: &str) -> Vec<(String, String)> {
     pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
 }
 
+/// The overrides every run of `name` gets: the `--quick` shortening, then `extra`.
+fn base_overrides(name: &str, quick: bool, extra: &[(String, String)]) -> Vec<(String, String)> {
+    let mut ov = if quick { quick_overrides(name) } else { Vec::new() };
+    ov.extend_from_slice(extra);
+    ov
+}
+
 /// The jobs of `paper`, in report order, loaded from the built-ins.
 pub fn paper_jobs(paper: Paper, quick: bool, extra: &[(String, String)]) -> Result<Vec<Job>, crate::ScenarioError> {
     let mut list: Vec<(&str, &[&str])> = Vec::new();
@@ -90,9 +97,7 @@ pub fn paper_jobs(paper: Paper, quick: bool, extra: &[(String, String)]) -> Resu
     }
     let mut jobs = Vec::new();
     for (name, controllers) in list {
-        let mut ov = if quick { quick_overrides(name) } else { Vec::new() };
-        ov.extend_from_slice(extra);
-        let scenario = crate::load(name, &ov)?;
+        let scenario = crate::load(name, &base_overrides(name, quick, extra))?;
         for c in controllers {
             jobs.push(Job { scenario: scenario.clone(), controller: c.to_string() });
         }
@@ -101,8 +106,7 @@ pub fn paper_jobs(paper: Paper, quick: bool, extra: &[(String, String)]) -> Resu
         // The paper's RNN baseline with its own, separately listed rates
         // (SPEC §2.3), as named variants of the two contours.
         for name in ["xy-circle", "xy-window"] {
-            let mut ov = if quick { quick_overrides(name) } else { Vec::new() };
-            ov.extend_from_slice(extra);
+            let mut ov = base_overrides(name, quick, extra);
             ov.push(("controller.rate_set".into(), "rnn-baseline".into()));
             ov.push(("meta.name".into(), format!("{name}{RNN_RATES_SUFFIX}")));
             jobs.push(Job { scenario: crate::load(name, &ov)?, controller: "rnn".into() });
@@ -162,7 +166,7 @@ pub fn robustness_specs(paper: Paper, quick: bool) -> Vec<crate::sweep::SweepSpe
     let mut specs = Vec::new();
     if paper != Paper::B {
         for c in ["rrnn-smc", "rnn", "smc-pid"] {
-            let mut set = if quick { quick_overrides("xy-window") } else { Vec::new() };
+            let mut set = base_overrides("xy-window", quick, &[]);
             set.push(("plant.loads".into(), "[{axis = \"x\", t_s = 10.0, torque_nm = 0.0}]".into()));
             specs.push(SweepSpec {
                 scenario: "xy-window".into(),
@@ -182,7 +186,7 @@ pub fn robustness_specs(paper: Paper, quick: bool) -> Vec<crate::sweep::SweepSpe
     if paper != Paper::A {
         for scenario in ["maglev-positioning", "maglev-sine-10hz"] {
             for c in ["rbf-pid", "pid"] {
-                let mut set = if quick { quick_overrides(scenario) } else { Vec::new() };
+                let mut set = base_overrides(scenario, quick, &[]);
                 set.push(("sensor.noise_v_rms".into(), "0.003".into()));
                 specs.push(SweepSpec {
                     scenario: scenario.into(),

@@ -238,12 +238,11 @@ pub fn loop_spectral_radius(m: &LoopModel, gains: &PidGains<f64>, y0_mm: f64) ->
 
 /// Pole-placement gains for a triple closed-loop pole at `−ratio · a`.
 pub fn pole_placement(m: &LoopModel, y0_mm: f64, ratio: f64) -> (PidGains<f64>, f64) {
-    let (a, b) = linearize(&m.plant, y0_mm * 1e-3);
+    let (a, _) = linearize(&m.plant, y0_mm * 1e-3);
     let a2 = a[1][0];
     let bi = -a[1][2];
     // The current loop has unit DC gain, so I ≈ I_cmd for the slow dynamics.
     let k = 1000.0 * bi * m.amp_gain_a_per_v;
-    let _ = b;
     let p = ratio * a2.sqrt();
     let kd_c = 3.0 * p / k;
     let kp_c = (3.0 * p * p + a2) / k;

@@ -796,13 +796,13 @@ impl MaglevScenario {
     /// The core controller parameters for `rbf-pid` (`tuned`) or `pid`.
     pub fn pid_params(&self, tuned: bool) -> MaglevPidParams<f64> {
         let c = &self.controller;
-        let mut identifier = MaglevPidParams::<f64>::default_identifier();
-        identifier.learning_rate = c.identifier.learning_rate;
-        identifier.momentum = c.identifier.momentum;
-        identifier.min_width = c.identifier.min_width;
-        identifier.initial.centres = c.identifier.centres;
-        identifier.initial.widths = c.identifier.widths;
-        identifier.initial.weights = c.identifier.weights;
+        let id = &c.identifier;
+        let identifier = neuroctl_core::nn::rbf::RbfIdentifierParams {
+            learning_rate: id.learning_rate,
+            momentum: id.momentum,
+            min_width: id.min_width,
+            initial: neuroctl_core::nn::rbf::Rbf { centres: id.centres, widths: id.widths, weights: id.weights },
+        };
         // I₀ ∝ Y₀ (eq. 11), so the scheduled bias is U₀ · r / Y_nom.
         let slope = c.bias_v / c.design_gap_mm;
         MaglevPidParams {

@@ -280,10 +280,10 @@ pub fn run_sample(spec: &SweepSpec, p: &PlannedSample) -> SampleResult {
     let mut ov = spec.set.clone();
     ov.extend(p.params.iter().map(|(k, v)| (k.clone(), format!("{v:?}"))));
     ov.push(("sim.seed".into(), sample_seed(spec.seed, p.index).to_string()));
-    let params = p.params.iter().cloned().collect();
+    let params: BTreeMap<String, f64> = p.params.iter().cloned().collect();
     let invalid = |reason: String| SampleResult {
         index: p.index,
-        params: p.params.iter().cloned().collect(),
+        params: params.clone(),
         status: "invalid".into(),
         reason: Some(reason),
         metrics: serde_json::Value::Null,

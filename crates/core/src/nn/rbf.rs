@@ -227,12 +227,6 @@ impl<R: Real, const I: usize, const H: usize> RbfIdentifier<R, I, H> {
         self.net = next;
         RbfStep { prediction: y, jacobian, error: e, accepted: true }
     }
-
-    /// ∂y/∂X_`input` of the current network at `x` (eq. 32).
-    pub fn jacobian(&mut self, x: &[R; I], input: usize) -> R {
-        self.net.forward(x, &mut self.psi);
-        self.net.input_derivative(x, &self.psi, input)
-    }
 }
 
 #[cfg(test)]
