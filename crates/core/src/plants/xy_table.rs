@@ -521,8 +521,11 @@ impl<R: Real> XyTable<R> {
 
     /// Per axis: the net torque on the body that carries the table (except
     /// the coupling acceleration term) and, for a two-mass axis, the motor
-    /// side's acceleration.
-    #[inline]
+    /// side's acceleration. Always inlined: called twice per derivative,
+    /// 40 times per sample; the out-of-line call was 9 % of an xy-window
+    /// run's instructions (the same operations in the same order, so the
+    /// same bits).
+    #[inline(always)]
     fn axis_forces(&self, axis: usize, x: &[R; STATES], u: &XyInput<R>) -> (R, Option<R>) {
         let a = if axis == 0 { &self.params.x } else { &self.params.y };
         let d = &self.derived[axis];
@@ -572,6 +575,9 @@ impl<R: Real> Plant<R, STATES> for XyTable<R> {
         Signal::new("y_table_rate", "rad/s"),
     ];
 
+    // Always inlined into RK4's stages (7 % of an xy-window run's
+    // instructions were the call; results bit-identical).
+    #[inline(always)]
     fn derivative(&self, _t: R, x: &[R; STATES], u: &XyInput<R>, dx: &mut [R; STATES]) {
         let [dxa, dya] = &self.derived;
         let (fx, mx) = self.axis_forces(0, x, u);
