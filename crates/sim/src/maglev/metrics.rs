@@ -241,10 +241,35 @@ pub fn level_step(trace: &Trace, s: &MaglevScenario, t0: f64, t1: f64, from_mm: 
     step_metrics(&pick(t), &pick(y), &pick(r), t0, from_mm, to_mm, s.sim.dt_s)
 }
 
-fn split(j: &Judged) -> (&'static str, Option<String>, Option<&'static str>, Option<f64>, Option<f64>) {
-    match &j.result {
-        Ok((m, t)) => ("ok", None, None, Some(*m), Some(*t)),
-        Err((key, why)) => ("failed", Some(why.clone()), Some(*key), None, None),
+/// A window's verdict as the fields of [`LevelMetric`] and
+/// [`MaglevMetrics::Sine`] carry it.
+struct Verdict {
+    status: &'static str,
+    reason: Option<String>,
+    failure: Option<&'static str>,
+    ss_max_sq_err_mm2: Option<f64>,
+    ss_max_sq_err_true_mm2: Option<f64>,
+}
+
+impl Judged {
+    /// "ok" with both errors, or "failed" with the reason and its key.
+    fn verdict(&self) -> Verdict {
+        match &self.result {
+            Ok((measured, true_gap)) => Verdict {
+                status: "ok",
+                reason: None,
+                failure: None,
+                ss_max_sq_err_mm2: Some(*measured),
+                ss_max_sq_err_true_mm2: Some(*true_gap),
+            },
+            Err((key, why)) => Verdict {
+                status: "failed",
+                reason: Some(why.clone()),
+                failure: Some(*key),
+                ss_max_sq_err_mm2: None,
+                ss_max_sq_err_true_mm2: None,
+            },
+        }
     }
 }
 
@@ -267,14 +292,14 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace, tuned: bool) -> MaglevM
                         (holds[i - 1].level_mm, holds[i - 1].end_s)
                     };
                     let j = judge(trace, s, h.end_s - s.metrics.settle_window_s, h.end_s);
-                    let (status, reason, failure, err, err_true) = split(&j);
+                    let v = j.verdict();
                     LevelMetric {
                         gap_mm: h.level_mm,
-                        status,
-                        reason,
-                        failure,
-                        ss_max_sq_err_mm2: err,
-                        ss_max_sq_err_true_mm2: err_true,
+                        status: v.status,
+                        reason: v.reason,
+                        failure: v.failure,
+                        ss_max_sq_err_mm2: v.ss_max_sq_err_mm2,
+                        ss_max_sq_err_true_mm2: v.ss_max_sq_err_true_mm2,
                         peak_to_peak_mm: j.peak_to_peak_mm,
                         mechanism: mech(h.start_s, h.end_s),
                         step: level_step(trace, s, from_s, h.end_s, from_mm, h.level_mm),
@@ -289,14 +314,14 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace, tuned: bool) -> MaglevM
             let periods = ((end - start) * c.freq_hz + 1e-9).floor().max(0.0) as u32;
             let t0 = end - periods as f64 / c.freq_hz;
             let j = judge(trace, s, t0, end);
-            let (status, reason, failure, err, err_true) = split(&j);
+            let v = j.verdict();
             MaglevMetrics::Sine {
                 freq_hz: c.freq_hz,
-                status,
-                reason,
-                failure,
-                ss_max_sq_err_mm2: err,
-                ss_max_sq_err_true_mm2: err_true,
+                status: v.status,
+                reason: v.reason,
+                failure: v.failure,
+                ss_max_sq_err_mm2: v.ss_max_sq_err_mm2,
+                ss_max_sq_err_true_mm2: v.ss_max_sq_err_true_mm2,
                 peak_to_peak_mm: j.peak_to_peak_mm,
                 periods,
                 mechanism: mech(t0, end),
