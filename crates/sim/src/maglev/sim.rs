@@ -689,4 +689,227 @@ mod tests {
             assert!((inside - 0.6827).abs() < 0.017, "σ = {sigma}: {inside} within ±σ");
         }
     }
+
+    /// Relative: the table against the loop model at a grid point, where the
+    /// interpolation weight is 0 or 1 to rounding.
+    const GRID_TOLERANCE: f64 = 1e-9;
+    /// Relative: a chord of the table against the straight line between its
+    /// two grid values (only rounding separates them).
+    const CHORD_TOLERANCE: f64 = 1e-9;
+
+    #[test]
+    fn the_sensitivity_table_interpolates_the_loop_model_over_the_whole_span_and_clamps_outside_it() {
+        let s = sine_scenario("");
+        let (t, m) = (SensitivityTable::of(&s), s.loop_model());
+        let (lo, hi) = (s.plant.y_min_mm, s.plant.floor_mm);
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        // Every grid point from y_min to the floor, the floor itself included.
+        let n = ((hi - lo) / SENSITIVITY_GRID_MM).round() as usize;
+        assert!(n > 100, "{n} grid intervals");
+        for i in 0..=n {
+            let g = (lo + i as f64 * SENSITIVITY_GRID_MM).min(hi);
+            let want = m.one_step_sensitivity(g);
+            assert!(want.is_finite() && want != 0.0, "{g} mm: {want}");
+            assert!(rel(t.at(g), want) < GRID_TOLERANCE, "{g} mm: {} vs {want}", t.at(g));
+        }
+        // Between grid points: linear, a quarter and three quarters of the way
+        // along the chord (a step function, or a wrong weight, is off it).
+        for i in 0..n {
+            let (g0, g1) = (lo + i as f64 * SENSITIVITY_GRID_MM, (lo + (i + 1) as f64 * SENSITIVITY_GRID_MM).min(hi));
+            let (v0, v1) = (m.one_step_sensitivity(g0), m.one_step_sensitivity(g1));
+            assert!(rel(v1, v0) > 1e3 * CHORD_TOLERANCE, "{g0} mm: the curve is not flat");
+            for w in [0.25, 0.75] {
+                let g = g0 + w * (g1 - g0);
+                let chord = v0 + w * (v1 - v0);
+                assert!(rel(t.at(g), chord) < CHORD_TOLERANCE, "{g} mm: {} vs the chord's {chord}", t.at(g));
+            }
+        }
+        // Outside the span: the end values.
+        assert_eq!(t.at(lo - 0.15), t.at(lo));
+        assert_eq!(t.at(lo - 5.0), t.at(lo));
+        assert_eq!(t.at(hi + 0.03), t.at(hi));
+        assert_eq!(t.at(hi + 2.0), t.at(hi));
+    }
+
+    #[test]
+    fn the_sensitivity_memo_keeps_one_table_per_loop_model_and_forgets_them_when_cleared() {
+        // (The only other caller of `clear_cache` is the process benchmark,
+        // not a test: nothing else empties the memo while this runs.)
+        let a = sine_scenario("");
+        let mut b = a.clone();
+        b.sim.computation_delay_s = 3e-4;
+        assert_ne!(a.loop_model(), b.loop_model());
+        let (ta, tb) = (SensitivityTable::of(&a), SensitivityTable::of(&b));
+        // Each model gets its own table, the one of its own loop.
+        assert!(!std::sync::Arc::ptr_eq(&ta, &tb));
+        for (t, sc) in [(&ta, &a), (&tb, &b)] {
+            let want = sc.loop_model().one_step_sensitivity(4.0);
+            assert!((t.at(4.0) / want - 1.0).abs() < GRID_TOLERANCE, "{} vs {want}", t.at(4.0));
+        }
+        assert_ne!(ta.at(4.0), tb.at(4.0), "the delay changes the one-step sensitivity");
+        // Asking again (after another model) gives the memoized table.
+        assert!(std::sync::Arc::ptr_eq(&SensitivityTable::of(&a), &ta));
+        assert!(std::sync::Arc::ptr_eq(&SensitivityTable::of(&b), &tb));
+        // Cleared, the memo computes a new (equal) table.
+        SensitivityTable::clear_cache();
+        let again = SensitivityTable::of(&a);
+        assert!(!std::sync::Arc::ptr_eq(&again, &ta));
+        assert_eq!(*again, *ta);
+    }
+
+    #[test]
+    fn the_rig_counts_its_samples_and_its_clock_is_k_times_the_period() {
+        let mut s = sine_scenario("");
+        s.sim.dt_s = 2e-3;
+        let mut rig = MaglevRig::new(&s);
+        for k in 0..5 {
+            assert_eq!(rig.sample(), k);
+            assert_eq!(rig.t_s(), k as f64 * 2e-3);
+            rig.measure().unwrap();
+            rig.actuate(s.controller.bias_v);
+        }
+        assert_eq!(rig.sample(), 5);
+    }
+
+    #[test]
+    fn the_sensor_noise_adds_sigma_times_the_seeds_normal_draws_one_per_sample() {
+        // Noise is additive on the sensor voltage: sample k reads the ADC code
+        // nearest to V(Y) + σ n_k, n_k the k-th standard normal of the seed's
+        // stream (so a seed reproduces a run, and −σ n_k is another run).
+        let mut s = sine_scenario("");
+        let sigma = 5e-3;
+        s.sensor.noise_v_rms = sigma;
+        s.plant.initial_gap_mm = s.plant.floor_mm;
+        s.plant.initial_current_a = Some(0.0);
+        let se = s.sensor.clone();
+        let mut rig = MaglevRig::new(&s);
+        let mut rng = Rng::new(s.sim.seed);
+        let exact = volts_from_gap_mm(s.plant.floor_mm);
+        let mut differs = 0;
+        for _ in 0..200 {
+            let n = rng.normal();
+            let got = rig.measure().unwrap();
+            let want = nearest_code(exact + sigma * n, se.adc_min_v, se.adc_max_v, se.adc_bits);
+            assert!((got - want).abs() < 1e-12, "{got} V vs {want} V (n = {n})");
+            if (got - nearest_code(exact - sigma * n, se.adc_min_v, se.adc_max_v, se.adc_bits)).abs() > 1e-12 {
+                differs += 1;
+            }
+            // The ball rests on the floor: the voltage stays the same.
+            rig.actuate(0.0);
+            assert_eq!(rig.state()[GAP] * 1e3, s.plant.floor_mm);
+        }
+        assert!(differs > 150, "the sign of the draw shows in {differs} of 200 samples");
+    }
+
+    /// The fault `rig`'s next sample reports.
+    fn next_fault(rig: &mut MaglevRig) -> Option<Fault> {
+        rig.measure().err()
+    }
+
+    #[test]
+    fn a_contact_is_a_fault_from_contact_after_s_on_reported_at_the_end_of_its_step() {
+        // The ball resting on the floor (no current), and held at the magnet
+        // (full current from 0 mm): a contact fault is found at t_k + T, the
+        // end of the step that ends in contact, once t_k + T ≥ contact_after_s.
+        for (gap, u, reason) in [(8.0, 0.0, "ball dropped to the floor"), (0.0, 10.0, "ball stuck to the magnet")] {
+            let mut s = sine_scenario("");
+            s.plant.initial_gap_mm = gap;
+            s.plant.initial_current_a = Some(if gap == 0.0 { 10.0 } else { 0.0 });
+            s.faults.contact_is_fault = true;
+            s.faults.contact_after_s = 3.5e-3;
+            let mut rig = MaglevRig::new(&s);
+            // Steps ending at 1, 2, 3 ms: before contact_after_s.
+            for _ in 0..3 {
+                rig.measure().unwrap();
+                rig.actuate(u);
+                assert_eq!(rig.state()[GAP] * 1e3, gap);
+            }
+            // The step from 3 to 4 ms ends in contact after 3.5 ms.
+            rig.measure().unwrap();
+            rig.actuate(u);
+            let f = next_fault(&mut rig).expect("a contact fault");
+            assert_eq!(f.reason, reason);
+            assert!((f.t_s - 4e-3).abs() < 1e-15 && f.sample == 4, "{f:?}");
+            // Reported once.
+            assert!(rig.take_fault().is_none());
+            // Not a fault when contacts are physical events (positioning).
+            s.faults.contact_is_fault = false;
+            let mut rig = MaglevRig::new(&s);
+            for _ in 0..10 {
+                rig.measure().unwrap();
+                rig.actuate(u);
+            }
+            assert!(rig.take_fault().is_none());
+        }
+    }
+
+    #[test]
+    fn a_fault_found_by_the_last_step_ends_the_run_with_it() {
+        let mut s = sine_scenario("");
+        s.sim.duration_s = 0.01;
+        s.plant.initial_gap_mm = s.plant.floor_mm;
+        s.plant.initial_current_a = Some(0.0);
+        s.controller.constant.dac_v = 0.0;
+        s.faults.contact_is_fault = true;
+        // Only the step that ends the run (at 10 ms) ends after it.
+        s.faults.contact_after_s = 0.0095;
+        let tr = simulate(&s, MaglevController::by_name(&s, "constant").unwrap());
+        assert_eq!(tr.len(), 10, "every sample ran");
+        match &tr.status {
+            Status::Fault { reason, t_s, sample } => {
+                assert_eq!(reason, "ball dropped to the floor");
+                assert!((t_s - 0.01).abs() < 1e-15 && *sample == 10, "{:?}", tr.status);
+            }
+            st => panic!("{st:?}"),
+        }
+    }
+
+    #[test]
+    fn a_nan_sensor_faults_from_its_time_on() {
+        let mut s = sine_scenario("");
+        s.faults.sensor_nan_at_s = Some(2.5e-3);
+        let mut rig = MaglevRig::new(&s);
+        for _ in 0..3 {
+            assert!(rig.measure().unwrap().is_finite());
+            rig.actuate(s.controller.bias_v);
+        }
+        let f = rig.measure().unwrap_err();
+        assert_eq!(f.reason, "non-finite measurement");
+        assert!((f.t_s - 3e-3).abs() < 1e-15 && f.sample == 3, "{f:?}");
+    }
+
+    #[test]
+    fn the_saturation_watch_sees_the_dac_at_either_end_and_the_current_at_its_limit() {
+        // A 5 A current limit (below σ·10 V = 11 A), so the current saturates
+        // with the DAC inside its span. Held for longer than 5 ms (the watch
+        // starts at the first saturated sample, t = 0) is a fault, found at the
+        // first sample more than 5 ms after it, 6 ms.
+        let mut s = sine_scenario("");
+        s.actuator.current_max_a = 5.0;
+        s.faults.max_saturation_s = 5e-3;
+        let gain = s.actuator.amp_gain_a_per_v;
+        let saturating = [(-1.0, "DAC at 0 V"), (0.0, "DAC at 0 V"), (12.0, "DAC at 10 V"), (10.0, "DAC at 10 V")];
+        let at_limit = [(5.0 / gain + 0.01, "current at its limit"), (9.0, "current at its limit")];
+        for (u, what) in saturating.into_iter().chain(at_limit) {
+            let mut rig = MaglevRig::new(&s);
+            for k in 0..6 {
+                assert!(rig.measure().is_ok(), "{what} ({u} V): fault at sample {k}");
+                rig.actuate(u);
+            }
+            rig.measure().unwrap();
+            rig.actuate(u);
+            let f = next_fault(&mut rig).unwrap_or_else(|| panic!("{what} ({u} V): no fault"));
+            assert!(f.reason.contains("saturated"), "{f:?}");
+            assert!((f.t_s - 6e-3).abs() < 1e-15 && f.sample == 6, "{what}: {f:?}");
+        }
+        // Inside the span and below the limit, held 20 ms: no fault.
+        for u in [0.05, 3.0, 5.0 / gain - 0.01] {
+            let mut rig = MaglevRig::new(&s);
+            for k in 0..20 {
+                assert!(rig.measure().is_ok(), "{u} V: fault at sample {k}");
+                rig.actuate(u);
+            }
+            assert!(rig.take_fault().is_none(), "{u} V");
+        }
+    }
 }
