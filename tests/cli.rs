@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use neuroctl_core::plants::maglev::{gap_slope_mm_per_volt, volts_from_gap_mm};
+
 fn neuroctl(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_neuroctl")).args(args).output().expect("runs")
 }
@@ -148,10 +150,35 @@ fn positioning_reports_every_level_with_status_and_null_for_failures() {
     let levels = r["metrics"]["levels"].as_array().unwrap();
     let gaps: Vec<f64> = levels.iter().map(|l| l["gap_mm"].as_f64().unwrap()).collect();
     assert_eq!(gaps, [7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0]);
+    // What "held" implies (crates/sim/src/maglev/metrics.rs, "Held"), from
+    // the scenario's own bounds and sensor chain.
+    let s = neuroctl_sim::load_maglev("maglev-positioning").unwrap();
+    let (bound, pp_bound) = (s.metrics.fail_bound_mm, s.metrics.limit_cycle_pp_mm);
+    // The measured gap is eq. (42) of the ADC voltage V(y) + noise: it is at
+    // most slope_max · (NOISE_SIGMAS σ_v + half an ADC step) from the true one,
+    // slope_max the sensor's largest |dY/dV| over 0–8 mm.
+    let se = &s.sensor;
+    let (v_lo, v_hi) = (volts_from_gap_mm(0.0), volts_from_gap_mm(s.plant.floor_mm));
+    let slope_max =
+        (0..=1000).map(|i| gap_slope_mm_per_volt(v_lo + (v_hi - v_lo) * i as f64 / 1000.0).abs()).fold(0.0, f64::max);
+    let adc_step = (se.adc_max_v - se.adc_min_v) / ((1u64 << se.adc_bits) - 1) as f64;
+    let noise_mm = slope_max * (NOISE_SIGMAS * se.noise_v_rms + 0.5 * adc_step);
     for l in levels {
         match l["status"].as_str().unwrap() {
             "ok" => {
-                assert!(l["ss_max_sq_err_mm2"].as_f64().unwrap() >= 0.0);
+                let f = |k: &str| l[k].as_f64().unwrap_or_else(|| panic!("{k}: {l}"));
+                let (measured, true_gap, pp) =
+                    (f("ss_max_sq_err_mm2"), f("ss_max_sq_err_true_mm2"), f("peak_to_peak_mm"));
+                // Held: |r − y| ≤ fail_bound on the true gap, and its peak to
+                // peak within the limit-cycle bound; max |y − r| is at least
+                // half the peak to peak of y − r.
+                assert!(true_gap <= bound * bound, "{l}");
+                assert!(pp <= pp_bound, "{l}");
+                assert!(true_gap >= 0.25 * pp * pp * (1.0 - 1e-12), "{l}");
+                // The measured maximum differs from the true one by at most the
+                // sensor chain's error (max |r − y_m| vs max |r − y|).
+                assert!((measured.sqrt() - true_gap.sqrt()).abs() <= noise_mm, "{l}: allowance {noise_mm} mm");
+                assert!(measured.sqrt() <= bound + noise_mm, "{l}");
                 assert!(l["reason"].is_null());
             }
             "failed" => {
@@ -164,6 +191,11 @@ fn positioning_reports_every_level_with_status_and_null_for_failures() {
     // The baseline is designed at 4 mm: it must hold its own design point.
     assert_eq!(levels[3]["status"], "ok");
 }
+
+/// How many noise standard deviations the measured gap may stray from the
+/// true one in a held level's window (P(|z| > 6) = 2·10⁻⁹ a sample; the
+/// seven windows hold 14 000 samples).
+const NOISE_SIGMAS: f64 = 6.0;
 
 /// Asserts a bad-input run exits 2, names `needle`, and writes nothing.
 fn rejects(args: &[&str], needle: &str) {
