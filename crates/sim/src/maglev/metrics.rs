@@ -532,6 +532,48 @@ mod tests {
     }
 
     #[test]
+    fn each_level_after_the_first_steps_from_the_previous_level_at_the_end_of_its_hold() {
+        // 7 mm held over [0.5, 2.0] s, then 5 mm over [2.0, 3.5] s (no ramps).
+        // The ball follows each step as a first-order lag from the end of the
+        // previous hold: the second level's step is 7 → 5 mm from 2.0 s, so
+        // rise τ ln 9, settling τ ln 50, no overshoot, IAE 2τ, ISE 4τ/2.
+        let text = "[meta]\nname = \"t\"\nsystem = \"maglev\"\ncontroller = \"pid\"\n[sim]\nduration_s = 4.5\n\
+                    [reference.positioning]\ninitial_hold_s = 0.5\nlevels_mm = [7.0, 5.0]\nramp_s = 0.0\nhold_s = 1.5\n\
+                    descent_s = 1.0\n[metrics]\nsettle_window_s = 0.5\n";
+        let s = Scenario::parse("test", text, &[]).unwrap().downcast::<MaglevScenario>().unwrap().clone();
+        let tau = 0.05;
+        let lag = |t: f64, t0: f64, from: f64, to: f64| to + (from - to) * (-(t - t0) / tau).exp();
+        let gap = |k: usize| {
+            let t = k as f64 * s.sim.dt_s;
+            if t < 0.5 {
+                8.0
+            } else if t < 2.0 {
+                lag(t, 0.5, 8.0, 7.0)
+            } else {
+                lag(t, 2.0, lag(2.0, 0.5, 8.0, 7.0), 5.0)
+            }
+        };
+        let (r, _) = positioning(match &s.reference {
+            MaglevReference::Positioning(p) => p,
+            _ => unreachable!(),
+        });
+        let t = trace(&s, |k, row| {
+            for c in ["ref_gap", "gap", "gap_measured", "gap_filtered"] {
+                row[col(c)] = if c == "ref_gap" { r.at(k as f64 * s.sim.dt_s) } else { gap(k) };
+            }
+        });
+        let MaglevMetrics::Positioning { levels } = maglev_metrics(&s, &t, false) else { panic!() };
+        assert_eq!(levels.iter().map(|l| (l.gap_mm, l.status)).collect::<Vec<_>>(), [(7.0, "ok"), (5.0, "ok")]);
+        let l = &levels[1];
+        const ONE_SAMPLE: f64 = 1.0e-3;
+        assert!((l.step.rise_time_s.unwrap() - tau * 9f64.ln()).abs() <= 2.0 * ONE_SAMPLE, "{l:?}");
+        assert!((l.step.settling_time_s.unwrap() - tau * 50f64.ln()).abs() <= ONE_SAMPLE, "{l:?}");
+        assert_eq!(l.step.overshoot_pct, Some(0.0));
+        assert!((l.step.iae.unwrap() - 2.0 * tau).abs() < 2.0 * ONE_SAMPLE, "{l:?}");
+        assert!((l.step.ise.unwrap() - 2.0 * tau).abs() < 4.0 * ONE_SAMPLE, "{l:?}");
+    }
+
+    #[test]
     fn a_faulted_run_has_no_values_and_says_so() {
         let s = scenario();
         let mut t = trace(&s, |_, _| {});
