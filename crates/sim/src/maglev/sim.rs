@@ -855,6 +855,9 @@ mod tests {
         s.faults.contact_after_s = 0.0095;
         let tr = simulate(&s, MaglevController::by_name(&s, "constant").unwrap());
         assert_eq!(tr.len(), 10, "every sample ran");
+        // Row k is taken at t_k = k T.
+        let t = tr.time();
+        assert!((0..10).all(|k| t[k] == k as f64 * s.sim.dt_s), "{t:?}");
         match &tr.status {
             Status::Fault { reason, t_s, sample } => {
                 assert_eq!(reason, "ball dropped to the floor");
