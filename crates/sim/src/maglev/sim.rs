@@ -699,8 +699,19 @@ mod tests {
 
     #[test]
     fn the_sensitivity_table_interpolates_the_loop_model_over_the_whole_span_and_clamps_outside_it() {
-        let s = sine_scenario("");
-        let (t, m) = (SensitivityTable::of(&s), s.loop_model());
+        // The default span 0.2–8 mm, and 2–8 mm (a larger y_min: the table
+        // spans floor − y_min, not floor / y_min).
+        for y_min_mm in [None, Some(2.0)] {
+            let mut s = sine_scenario("");
+            if let Some(y) = y_min_mm {
+                s.plant.y_min_mm = y;
+            }
+            sensitivity_table_follows_the_loop_model(&s);
+        }
+    }
+
+    fn sensitivity_table_follows_the_loop_model(s: &MaglevScenario) {
+        let (t, m) = (SensitivityTable::of(s), s.loop_model());
         let (lo, hi) = (s.plant.y_min_mm, s.plant.floor_mm);
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
         // Every grid point from y_min to the floor, the floor itself included.
