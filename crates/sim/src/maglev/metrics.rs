@@ -241,10 +241,35 @@ pub fn level_step(trace: &Trace, s: &MaglevScenario, t0: f64, t1: f64, from_mm: 
     step_metrics(&pick(t), &pick(y), &pick(r), t0, from_mm, to_mm, s.sim.dt_s)
 }
 
-fn split(j: &Judged) -> (&'static str, Option<String>, Option<&'static str>, Option<f64>, Option<f64>) {
-    match &j.result {
-        Ok((m, t)) => ("ok", None, None, Some(*m), Some(*t)),
-        Err((key, why)) => ("failed", Some(why.clone()), Some(*key), None, None),
+/// A window's verdict as the fields of [`LevelMetric`] and
+/// [`MaglevMetrics::Sine`] carry it.
+struct Verdict {
+    status: &'static str,
+    reason: Option<String>,
+    failure: Option<&'static str>,
+    ss_max_sq_err_mm2: Option<f64>,
+    ss_max_sq_err_true_mm2: Option<f64>,
+}
+
+impl Judged {
+    /// "ok" with both errors, or "failed" with the reason and its key.
+    fn verdict(&self) -> Verdict {
+        match &self.result {
+            Ok((measured, true_gap)) => Verdict {
+                status: "ok",
+                reason: None,
+                failure: None,
+                ss_max_sq_err_mm2: Some(*measured),
+                ss_max_sq_err_true_mm2: Some(*true_gap),
+            },
+            Err((key, why)) => Verdict {
+                status: "failed",
+                reason: Some(why.clone()),
+                failure: Some(*key),
+                ss_max_sq_err_mm2: None,
+                ss_max_sq_err_true_mm2: None,
+            },
+        }
     }
 }
 
@@ -267,14 +292,14 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace, tuned: bool) -> MaglevM
                         (holds[i - 1].level_mm, holds[i - 1].end_s)
                     };
                     let j = judge(trace, s, h.end_s - s.metrics.settle_window_s, h.end_s);
-                    let (status, reason, failure, err, err_true) = split(&j);
+                    let v = j.verdict();
                     LevelMetric {
                         gap_mm: h.level_mm,
-                        status,
-                        reason,
-                        failure,
-                        ss_max_sq_err_mm2: err,
-                        ss_max_sq_err_true_mm2: err_true,
+                        status: v.status,
+                        reason: v.reason,
+                        failure: v.failure,
+                        ss_max_sq_err_mm2: v.ss_max_sq_err_mm2,
+                        ss_max_sq_err_true_mm2: v.ss_max_sq_err_true_mm2,
                         peak_to_peak_mm: j.peak_to_peak_mm,
                         mechanism: mech(h.start_s, h.end_s),
                         step: level_step(trace, s, from_s, h.end_s, from_mm, h.level_mm),
@@ -289,14 +314,14 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace, tuned: bool) -> MaglevM
             let periods = ((end - start) * c.freq_hz + 1e-9).floor().max(0.0) as u32;
             let t0 = end - periods as f64 / c.freq_hz;
             let j = judge(trace, s, t0, end);
-            let (status, reason, failure, err, err_true) = split(&j);
+            let v = j.verdict();
             MaglevMetrics::Sine {
                 freq_hz: c.freq_hz,
-                status,
-                reason,
-                failure,
-                ss_max_sq_err_mm2: err,
-                ss_max_sq_err_true_mm2: err_true,
+                status: v.status,
+                reason: v.reason,
+                failure: v.failure,
+                ss_max_sq_err_mm2: v.ss_max_sq_err_mm2,
+                ss_max_sq_err_true_mm2: v.ss_max_sq_err_true_mm2,
                 peak_to_peak_mm: j.peak_to_peak_mm,
                 periods,
                 mechanism: mech(t0, end),
@@ -504,6 +529,48 @@ mod tests {
         for k in ["overshoot_pct", "rise_time_s", "settling_time_s", "iae", "ise"] {
             assert!(v[k].is_number(), "{k}: {v}");
         }
+    }
+
+    #[test]
+    fn each_level_after_the_first_steps_from_the_previous_level_at_the_end_of_its_hold() {
+        // 7 mm held over [0.5, 2.0] s, then 5 mm over [2.0, 3.5] s (no ramps).
+        // The ball follows each step as a first-order lag from the end of the
+        // previous hold: the second level's step is 7 → 5 mm from 2.0 s, so
+        // rise τ ln 9, settling τ ln 50, no overshoot, IAE 2τ, ISE 4τ/2.
+        let text = "[meta]\nname = \"t\"\nsystem = \"maglev\"\ncontroller = \"pid\"\n[sim]\nduration_s = 4.5\n\
+                    [reference.positioning]\ninitial_hold_s = 0.5\nlevels_mm = [7.0, 5.0]\nramp_s = 0.0\nhold_s = 1.5\n\
+                    descent_s = 1.0\n[metrics]\nsettle_window_s = 0.5\n";
+        let s = Scenario::parse("test", text, &[]).unwrap().downcast::<MaglevScenario>().unwrap().clone();
+        let tau = 0.05;
+        let lag = |t: f64, t0: f64, from: f64, to: f64| to + (from - to) * (-(t - t0) / tau).exp();
+        let gap = |k: usize| {
+            let t = k as f64 * s.sim.dt_s;
+            if t < 0.5 {
+                8.0
+            } else if t < 2.0 {
+                lag(t, 0.5, 8.0, 7.0)
+            } else {
+                lag(t, 2.0, lag(2.0, 0.5, 8.0, 7.0), 5.0)
+            }
+        };
+        let (r, _) = positioning(match &s.reference {
+            MaglevReference::Positioning(p) => p,
+            _ => unreachable!(),
+        });
+        let t = trace(&s, |k, row| {
+            for c in ["ref_gap", "gap", "gap_measured", "gap_filtered"] {
+                row[col(c)] = if c == "ref_gap" { r.at(k as f64 * s.sim.dt_s) } else { gap(k) };
+            }
+        });
+        let MaglevMetrics::Positioning { levels } = maglev_metrics(&s, &t, false) else { panic!() };
+        assert_eq!(levels.iter().map(|l| (l.gap_mm, l.status)).collect::<Vec<_>>(), [(7.0, "ok"), (5.0, "ok")]);
+        let l = &levels[1];
+        const ONE_SAMPLE: f64 = 1.0e-3;
+        assert!((l.step.rise_time_s.unwrap() - tau * 9f64.ln()).abs() <= 2.0 * ONE_SAMPLE, "{l:?}");
+        assert!((l.step.settling_time_s.unwrap() - tau * 50f64.ln()).abs() <= ONE_SAMPLE, "{l:?}");
+        assert_eq!(l.step.overshoot_pct, Some(0.0));
+        assert!((l.step.iae.unwrap() - 2.0 * tau).abs() < 2.0 * ONE_SAMPLE, "{l:?}");
+        assert!((l.step.ise.unwrap() - 2.0 * tau).abs() < 4.0 * ONE_SAMPLE, "{l:?}");
     }
 
     #[test]
