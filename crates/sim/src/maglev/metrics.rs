@@ -138,9 +138,14 @@ pub struct Judged {
     pub peak_to_peak_mm: Option<f64>,
 }
 
-/// The indices of the samples in `[t0, t1]`: t_k + T/2 inside it.
-fn indices(t: &[f64], half_dt: f64, t0: f64, t1: f64) -> impl Iterator<Item = usize> + '_ {
-    (0..t.len()).filter(move |&k| t[k] + half_dt >= t0 && t[k] + half_dt <= t1)
+/// The indices of the samples in `[t0, t1]`: t_k + T/2 inside it. The
+/// trace's clock t_k = k T never decreases, and neither does t_k + T/2
+/// (rounded addition is monotone), so those samples are one run of
+/// indices, found by two binary searches instead of a scan of the trace.
+fn indices(t: &[f64], half_dt: f64, t0: f64, t1: f64) -> std::ops::Range<usize> {
+    let start = t.partition_point(|&tk| tk + half_dt < t0);
+    let end = t.partition_point(|&tk| tk + half_dt <= t1);
+    start..end.max(start)
 }
 
 /// Judges the window `[t0, t1]` of a trace (module docs, "Held").
@@ -335,6 +340,28 @@ mod tests {
     use super::*;
     use crate::maglev::sim::COLUMNS;
     use crate::system::Scenario;
+
+    #[test]
+    fn the_window_indices_are_exactly_the_samples_whose_midpoint_lies_in_it() {
+        // The definition, by a scan; the binary searches must agree on
+        // every window, including edges on a sample, one ulp either side of
+        // it, empty, reversed and beyond the trace.
+        let dt = 1e-3;
+        let t: Vec<f64> = (0..5000).map(|k| k as f64 * dt).collect();
+        let scan = |t0: f64, t1: f64| -> Vec<usize> {
+            (0..t.len()).filter(|&k| t[k] + 0.5 * dt >= t0 && t[k] + 0.5 * dt <= t1).collect()
+        };
+        let mut edges = vec![-1.0, 0.0, 0.0005, 1.2345, 2.5, 4.9995, 5.0, 7.0];
+        for k in [0usize, 1, 17, 2500, 4998, 4999] {
+            let m = t[k] + 0.5 * dt;
+            edges.extend([m, f64::from_bits(m.to_bits() + 1), f64::from_bits(m.to_bits().saturating_sub(1))]);
+        }
+        for &t0 in &edges {
+            for &t1 in &edges {
+                assert_eq!(indices(&t, 0.5 * dt, t0, t1).collect::<Vec<_>>(), scan(t0, t1), "[{t0}, {t1}]");
+            }
+        }
+    }
 
     /// A one-level staircase: 7 mm held 1 s after a 0.5 s ramp, window the
     /// last 0.5 s: samples k = 1500 … 1999 (t_k + T/2 in [1.5, 2.0]).
