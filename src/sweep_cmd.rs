@@ -105,6 +105,7 @@ pub fn run(a: SweepArgs) -> Result<u8, Failure> {
     std::fs::create_dir_all(&samples_dir)
         .with_context(|| format!("cannot create {}", samples_dir.display()))
         .map_err(internal)?;
+    let template = sweep::template(&spec);
     let cancel = crate::reproduce::interrupt_flag();
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(todo.len() as u64);
@@ -123,7 +124,7 @@ pub fn run(a: SweepArgs) -> Result<u8, Failure> {
                 if cancel.load(Ordering::SeqCst) {
                     return None;
                 }
-                let r = sweep::run_sample(&spec, p);
+                let r = sweep::run_sample(&spec, &template, p);
                 // Each sample is kept as soon as it finishes.
                 let path = samples_dir.join(format!("{:06}.json", r.index));
                 let written = serde_json::to_vec(&r)

@@ -179,7 +179,9 @@ pub fn sweep<'py>(
             .num_threads(jobs.unwrap_or(0))
             .build()
             .map_err(|e| Error::Internal(e.to_string()))?;
-        let results: Vec<SampleResult> = pool.install(|| plan.par_iter().map(|p| sw::run_sample(&spec, p)).collect());
+        let template = sw::template(&spec);
+        let results: Vec<SampleResult> =
+            pool.install(|| plan.par_iter().map(|p| sw::run_sample(&spec, &template, p)).collect());
         Ok(SweepOutput::new(&spec, results, None))
     })?;
     let doc = serde_json::to_value(&output).map_err(|e| Error::Internal(e.to_string()))?;

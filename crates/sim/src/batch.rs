@@ -186,10 +186,11 @@ pub fn run_sweeps(
     let plans: Vec<_> = specs.iter().map(plan).collect::<Result<_, _>>()?;
     let work: Vec<(usize, &crate::sweep::PlannedSample)> =
         plans.iter().enumerate().flat_map(|(i, p)| p.iter().map(move |s| (i, s))).collect();
+    let templates: Vec<_> = specs.iter().map(crate::sweep::template).collect();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
     let results: Vec<Option<(usize, crate::sweep::SampleResult)>> = pool.install(|| {
         work.par_iter()
-            .map(|(i, s)| (!cancel.load(Ordering::SeqCst)).then(|| (*i, run_sample(&specs[*i], s))))
+            .map(|(i, s)| (!cancel.load(Ordering::SeqCst)).then(|| (*i, run_sample(&specs[*i], &templates[*i], s))))
             .collect()
     });
     let mut per: Vec<Vec<crate::sweep::SampleResult>> = vec![Vec::new(); specs.len()];

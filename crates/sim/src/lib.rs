@@ -57,6 +57,7 @@ pub mod xy;
 
 pub use error::ScenarioError;
 pub use run::{run, RunResult};
+pub use scenario::ScenarioTemplate;
 pub use system::{Scenario, SystemScenario};
 pub use trace::{Status, Trace};
 
@@ -68,10 +69,19 @@ pub fn clear_caches() {
     maglev::sim::SensitivityTable::clear_cache();
 }
 
-/// Loads a scenario by built-in name or file path, with `--set` overrides.
+/// Loads a scenario by built-in name or file path, with `--set` overrides:
+/// [`template`] instantiated with no further overrides.
 pub fn load(spec: &str, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+    template(spec, overrides)?.instantiate(&[])
+}
+
+/// Reads and parses a scenario by built-in name or file path once, checks
+/// the file as written and applies the `base` overrides: a template that
+/// [`ScenarioTemplate::instantiate`] turns into the scenario of each set of
+/// further overrides (a sweep's samples) without reading the text again.
+pub fn template(spec: &str, base: &[(String, String)]) -> Result<ScenarioTemplate, ScenarioError> {
     if let Some(text) = builtin::get(spec) {
-        return Scenario::parse(&format!("built-in scenario `{spec}`"), text, overrides);
+        return ScenarioTemplate::parse(&format!("built-in scenario `{spec}`"), text, base);
     }
     let path = std::path::Path::new(spec);
     if !path.exists() {
@@ -90,7 +100,7 @@ pub fn load(spec: &str, overrides: &[(String, String)]) -> Result<Scenario, Scen
         column: None,
         message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
     })?;
-    Scenario::parse(spec, &text, overrides)
+    ScenarioTemplate::parse(spec, &text, base)
 }
 
 /// Reads the file at `path`, refusing one longer than `max` bytes (after

@@ -404,8 +404,14 @@ struct Peek {
     meta: PeekMeta,
 }
 
-/// The system a document names, from the registry.
-fn system_of(doc: &str) -> Result<&'static SystemInfo, Deser> {
+/// The system a document names, from the registry. `table` is `doc`
+/// parsed: a known name at `meta.system` is read from it; anything else is
+/// read from `doc`, for the error's key and position.
+fn system_of(doc: &str, table: &toml::Table) -> Result<&'static SystemInfo, Deser> {
+    let named = table.get("meta").and_then(|m| m.get("system")).and_then(toml::Value::as_str);
+    if let Some(system) = named.and_then(crate::system::find) {
+        return Ok(system);
+    }
     let peek: Peek = toml::from_str(doc).map_err(Deser::Toml)?;
     crate::system::find(&peek.meta.system).ok_or_else(|| {
         Deser::Invalid(Invalid::text(
@@ -419,7 +425,7 @@ fn system_of(doc: &str) -> Result<&'static SystemInfo, Deser> {
 /// Parses `doc` (whose parsed form is `table`) into the scenario of the
 /// system it names, resolves computed defaults and validates it.
 fn from_table_text(doc: &str, table: &toml::Table, origin: &str) -> Result<Scenario, Deser> {
-    let system = system_of(doc)?;
+    let system = system_of(doc, table)?;
     let mut scenario = (system.parse)(doc, table)?;
     let meta = scenario.meta_mut();
     if meta.name.is_empty() {
@@ -463,39 +469,99 @@ fn has_key(table: &toml::Table, key: &str) -> bool {
     false
 }
 
-impl Scenario {
-    /// Parses TOML text, applies `--set` overrides, resolves defaults and
-    /// validates. `origin` names the file in errors.
-    pub fn parse(origin: &str, text: &str, overrides: &[(String, String)]) -> Result<Self, ScenarioError> {
+/// A scenario document parsed once, to be instantiated with many sets of
+/// `--set` overrides (a sweep's samples, a ledger's draws) without reading
+/// or parsing its text again.
+///
+/// [`crate::load`] and [`Scenario::parse`] are this template instantiated
+/// with no further overrides: one code path, so a sample's scenario, its
+/// checks and its messages are exactly those of `load` with all of its
+/// overrides (the file's own errors point at its lines; a document with
+/// overrides is generated, so its errors name the full key, no line).
+#[derive(Debug, Clone)]
+pub struct ScenarioTemplate {
+    /// Names the file in errors.
+    origin: String,
+    /// The file as written, parsed and checked (what no override gives).
+    file: Scenario,
+    /// The parsed document with the base overrides applied (not checked:
+    /// it may be invalid until a sample's overrides complete it).
+    table: toml::Table,
+    /// The base overrides, in order, for the messages.
+    base: Vec<(String, String)>,
+}
+
+impl ScenarioTemplate {
+    /// Parses TOML text (`origin` names it in errors), checks the file as
+    /// written, and applies the `base` overrides to the document.
+    pub fn parse(origin: &str, text: &str, base: &[(String, String)]) -> Result<Self, ScenarioError> {
         use crate::error::toml_error;
         let mut table: toml::Table = text.parse().map_err(|e| toml_error(origin, text, &e, true))?;
         // The file itself must be right, so its errors point at its own lines.
-        let file_scenario = from_table_text(text, &table, origin).map_err(|e| match e {
+        let file = from_table_text(text, &table, origin).map_err(|e| match e {
             Deser::Toml(e) => toml_error(origin, text, &e, true),
             Deser::Invalid(invalid) => {
                 let line = crate::error::locate_line(text, &invalid.key);
                 ScenarioError::Invalid { origin: origin.into(), line, invalid }
             }
         })?;
-        if overrides.is_empty() {
-            return Ok(file_scenario);
+        for (key, value) in base {
+            crate::overrides::apply(&mut table, key, value)?;
         }
+        Ok(Self { origin: origin.into(), file, table, base: base.to_vec() })
+    }
+
+    /// The scenario with `overrides` applied after the base ones, resolved
+    /// and validated: the same scenario, or the same error, as loading the
+    /// file with the base overrides followed by `overrides`.
+    pub fn instantiate(&self, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+        use crate::error::toml_error;
+        if self.base.is_empty() && overrides.is_empty() {
+            return Ok(self.file.clone());
+        }
+        let mut table = self.table.clone();
         for (key, value) in overrides {
             crate::overrides::apply(&mut table, key, value)?;
         }
-        let keys = overrides.iter().map(|(k, v)| crate::error::clip(&format!("{k}={v}"))).collect::<Vec<_>>().join(" ");
-        let with = format!("{origin} with --set {keys}");
+        let with = || {
+            let keys = self
+                .base
+                .iter()
+                .chain(overrides)
+                .map(|(k, v)| crate::error::clip(&format!("{k}={v}")))
+                .collect::<Vec<_>>()
+                .join(" ");
+            format!("{} with --set {keys}", self.origin)
+        };
         let doc = toml::to_string(&table).map_err(|e| ScenarioError::Toml {
-            origin: with.clone(),
+            origin: with(),
             line: None,
             column: None,
             message: crate::error::escape(&e.to_string()),
         })?;
-        from_table_text(&doc, &table, origin).map_err(|e| match e {
+        from_table_text(&doc, &table, &self.origin).map_err(|e| match e {
             // The document is generated: no line, but the full key.
-            Deser::Toml(e) => toml_error(&with, &doc, &e, false),
-            Deser::Invalid(invalid) => ScenarioError::Invalid { origin: with, line: None, invalid },
+            Deser::Toml(e) => toml_error(&with(), &doc, &e, false),
+            Deser::Invalid(invalid) => ScenarioError::Invalid { origin: with(), line: None, invalid },
         })
+    }
+
+    /// The name of the file in errors.
+    pub fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    /// The base overrides.
+    pub fn base(&self) -> &[(String, String)] {
+        &self.base
+    }
+}
+
+impl Scenario {
+    /// Parses TOML text, applies `--set` overrides, resolves defaults and
+    /// validates. `origin` names the file in errors.
+    pub fn parse(origin: &str, text: &str, overrides: &[(String, String)]) -> Result<Self, ScenarioError> {
+        ScenarioTemplate::parse(origin, text, overrides)?.instantiate(&[])
     }
 
     /// The scenario's name.
@@ -527,5 +593,111 @@ impl Scenario {
         out.push_str("# derive from and they follow, as with --set; uncomment one to fix it.\n\n");
         out.push_str(&comment_derived(&body, self.derived()));
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::toml_error;
+
+    /// The pipeline `load` ran before templates (kept here as the
+    /// reference): the text parsed and checked, the overrides applied to the
+    /// parsed document, which is written out and parsed again.
+    fn reference(name: &str, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+        let origin = format!("built-in scenario `{name}`");
+        let text = crate::builtin::get(name).expect("a built-in");
+        let mut table: toml::Table = text.parse().map_err(|e| toml_error(&origin, text, &e, true))?;
+        let file_scenario = from_table_text(text, &table, &origin).map_err(|e| match e {
+            Deser::Toml(e) => toml_error(&origin, text, &e, true),
+            Deser::Invalid(invalid) => {
+                let line = crate::error::locate_line(text, &invalid.key);
+                ScenarioError::Invalid { origin: origin.clone(), line, invalid }
+            }
+        })?;
+        if overrides.is_empty() {
+            return Ok(file_scenario);
+        }
+        for (key, value) in overrides {
+            crate::overrides::apply(&mut table, key, value)?;
+        }
+        let keys = overrides.iter().map(|(k, v)| crate::error::clip(&format!("{k}={v}"))).collect::<Vec<_>>().join(" ");
+        let with = format!("{origin} with --set {keys}");
+        let doc = toml::to_string(&table).unwrap();
+        from_table_text(&doc, &table, &origin).map_err(|e| match e {
+            Deser::Toml(e) => toml_error(&with, &doc, &e, false),
+            Deser::Invalid(invalid) => ScenarioError::Invalid { origin: with, line: None, invalid },
+        })
+    }
+
+    /// The scenario in full (its derived keys too), or the message.
+    fn shown(r: Result<Scenario, ScenarioError>) -> String {
+        match r {
+            Ok(s) => format!("{s:?}"),
+            Err(e) => format!("error: {e}"),
+        }
+    }
+
+    fn ov(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
+        pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+    }
+
+    #[test]
+    fn a_template_gives_the_scenario_and_the_message_of_loading_for_every_builtin() {
+        let sets = [
+            ov(&[]),
+            ov(&[("sim.seed", "7")]),
+            ov(&[("sim.seed", "7"), ("sim.duration_s", "30"), ("sim.n_sub", "8")]),
+            ov(&[("meta.controller", "pid"), ("sim.seed", "12345678901")]),
+            // Invalid until the last override (a template's base may be).
+            ov(&[("sim.dt_s", "-1"), ("sim.seed", "5"), ("sim.dt_s", "0.0005")]),
+            // Bad ones: a range, a type, an unknown key, an unknown system,
+            // an override that is no key, a table set to a value.
+            ov(&[("sim.seed", "3"), ("sim.dt_s", "-1")]),
+            ov(&[("sim.n_sub", "2.5")]),
+            ov(&[("sim.seed", "3"), ("plant.no_such_key", "1")]),
+            ov(&[("meta.system", "no-such-system")]),
+            ov(&[("meta.controller", "no-such-controller")]),
+            ov(&[("sim.seed", "3"), ("sim.dt_s.x", "1")]),
+            ov(&[("sim", "1")]),
+        ];
+        let mut errors = 0;
+        for (name, _) in crate::builtin::BUILTIN {
+            for set in &sets {
+                let want = shown(reference(name, set));
+                errors += usize::from(want.starts_with("error: "));
+                assert_eq!(shown(crate::load(name, set)), want, "{name} {set:?}: load");
+                // Any split of the overrides between the template and the
+                // instance, and a template instantiated more than once.
+                for k in 0..=set.len() {
+                    let (base, extra) = set.split_at(k);
+                    match crate::template(name, base) {
+                        Ok(t) => {
+                            assert_eq!(shown(t.instantiate(extra)), want, "{name} {base:?} + {extra:?}");
+                            assert_eq!(shown(t.instantiate(extra)), want, "{name} {base:?} + {extra:?}, again");
+                        }
+                        Err(e) => assert_eq!(format!("error: {e}"), want, "{name} {base:?}: template"),
+                    }
+                }
+            }
+        }
+        assert!(errors >= 6 * crate::builtin::BUILTIN.len(), "the bad overrides were refused ({errors})");
+    }
+
+    #[test]
+    fn a_file_error_points_at_its_line_through_the_template() {
+        // The file's own errors (a range, a type) keep its line, with or
+        // without overrides, as loading gave them.
+        let text = crate::builtin::get("maglev-positioning").unwrap();
+        let line = text.lines().position(|l| l.starts_with("dt_s")).unwrap() + 1;
+        for (bad, column) in [("dt_s = -1.0", false), ("dt_s = \"x\"", true)] {
+            let text = text.replacen("dt_s = 0.001", bad, 1);
+            let e = ScenarioTemplate::parse("f.toml", &text, &[]).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("f.toml, line {line}")), "{e}");
+            assert_eq!(e.contains("column"), column, "{e}");
+            for set in [ov(&[]), ov(&[("sim.seed", "2")])] {
+                assert_eq!(Scenario::parse("f.toml", &text, &set).unwrap_err().to_string(), e);
+            }
+        }
     }
 }

@@ -29,6 +29,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::rng::Rng;
+use crate::ScenarioTemplate;
 
 /// A parameter distribution.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -430,9 +431,23 @@ pub fn sample_seed(seed: u64, index: usize) -> u64 {
 /// drawn values, then `sim.seed` (from the sweep seed and the index).
 pub fn sample_overrides(spec: &SweepSpec, p: &PlannedSample) -> Vec<(String, String)> {
     let mut ov = spec.set.clone();
-    ov.extend(p.params.iter().map(|(k, v)| (k.clone(), override_value(*v))));
+    ov.extend(drawn_overrides(spec, p));
+    ov
+}
+
+/// The overrides one planned sample adds to the sweep's [`template`]: the
+/// drawn values, then `sim.seed`.
+pub fn drawn_overrides(spec: &SweepSpec, p: &PlannedSample) -> Vec<(String, String)> {
+    let mut ov: Vec<(String, String)> = p.params.iter().map(|(k, v)| (k.clone(), override_value(*v))).collect();
     ov.push(("sim.seed".into(), sample_seed(spec.seed, p.index).to_string()));
     ov
+}
+
+/// The sweep's scenario, read and parsed once with the fixed `--set`s, for
+/// [`run_sample`]. An error (as text) makes every sample invalid with the
+/// message loading it would give.
+pub fn template(spec: &SweepSpec) -> Result<ScenarioTemplate, String> {
+    crate::template(&spec.scenario, &spec.set).map_err(|e| e.to_string())
 }
 
 /// A drawn value as a `--set` value: an integral value as a TOML integer
@@ -446,9 +461,10 @@ pub fn override_value(v: f64) -> String {
     }
 }
 
-/// Runs one planned sample.
-pub fn run_sample(spec: &SweepSpec, p: &PlannedSample) -> SampleResult {
-    let ov = sample_overrides(spec, p);
+/// Runs one planned sample: its scenario is the sweep's [`template`]
+/// instantiated with the sample's [`drawn_overrides`] (the scenario, or the
+/// message, of loading it with [`sample_overrides`]).
+pub fn run_sample(spec: &SweepSpec, template: &Result<ScenarioTemplate, String>, p: &PlannedSample) -> SampleResult {
     let params: BTreeMap<String, f64> = p.params.iter().cloned().collect();
     let invalid = |reason: String| SampleResult {
         index: p.index,
@@ -457,7 +473,11 @@ pub fn run_sample(spec: &SweepSpec, p: &PlannedSample) -> SampleResult {
         reason: Some(reason),
         metrics: serde_json::Value::Null,
     };
-    let scenario = match crate::load(&spec.scenario, &ov) {
+    let template = match template {
+        Ok(t) => t,
+        Err(e) => return invalid(e.clone()),
+    };
+    let scenario = match template.instantiate(&drawn_overrides(spec, p)) {
         Ok(s) => s,
         Err(e) => return invalid(e.to_string()),
     };

@@ -98,11 +98,15 @@ pub fn plan_all(defs: &Definitions, spec: &LedgerSpec) -> Result<Vec<StudyPlan>,
 fn run_one(plan: &StudyPlan, d: &super::plan::Draw, v: &super::defs::VariantDef) -> RunRecord {
     let invalid =
         |reason: String| RunRecord { status: "invalid".into(), reason: Some(reason), observables: BTreeMap::new() };
-    let ov = match plan.overrides(d, v) {
+    let ov = match plan.drawn_overrides(d, v) {
         Ok(ov) => ov,
         Err(e) => return invalid(e),
     };
-    let s = match crate::load(&plan.def.scenario, &ov) {
+    let template = match &plan.template {
+        Ok(t) => t,
+        Err(e) => return invalid(e.clone()),
+    };
+    let s = match template.instantiate(&ov) {
         Ok(s) => s,
         Err(e) => return invalid(e.to_string()),
     };

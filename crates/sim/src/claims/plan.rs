@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::defs::{fnv1a64, parse_dist, PaperDefs, PriorDef, PriorDist, StudyDef, VariantDef};
 use crate::rng::Rng;
 use crate::sweep::{self, PlannedSample, SweepSpec, Vary};
+use crate::ScenarioTemplate;
 
 /// A study's overrides table as `--set` pairs (TOML value texts).
 pub fn table_overrides(t: &toml::Table) -> Vec<(String, String)> {
@@ -65,6 +66,9 @@ pub struct StudyPlan {
     pub def: StudyDef,
     /// The overrides before the priors.
     pub base: Vec<(String, String)>,
+    /// The scenario read and parsed once with `base` applied, or the
+    /// message loading it gives (then every run is invalid with it).
+    pub template: Result<ScenarioTemplate, String>,
     /// The unknowns, in draw order.
     pub unknowns: Vec<Unknown>,
     /// The study's seed.
@@ -174,7 +178,8 @@ pub fn plan_study(
             Draw { index: p.index, seed: sweep::sample_seed(sseed, p.index), values, params }
         })
         .collect();
-    Ok(StudyPlan { paper: paper.paper.clone(), def: study.clone(), base, unknowns, seed: sseed, draws })
+    let template = crate::template(&study.scenario, &base).map_err(|e| e.to_string());
+    Ok(StudyPlan { paper: paper.paper.clone(), def: study.clone(), base, template, unknowns, seed: sseed, draws })
 }
 
 impl StudyPlan {
@@ -183,6 +188,15 @@ impl StudyPlan {
     /// with the overrides before them.
     pub fn overrides(&self, draw: &Draw, variant: &VariantDef) -> Result<Vec<(String, String)>, String> {
         let mut ov = self.base.clone();
+        ov.extend(self.drawn_overrides(draw, variant)?);
+        Ok(ov)
+    }
+
+    /// The overrides of `variant` in `draw` after `base`: what
+    /// [`Self::overrides`] adds to `base`, to instantiate [`Self::template`]
+    /// with.
+    pub fn drawn_overrides(&self, draw: &Draw, variant: &VariantDef) -> Result<Vec<(String, String)>, String> {
+        let mut ov = Vec::new();
         for (u, k, v) in &draw.params {
             let applies = self.unknowns[*u].variants.as_ref().is_none_or(|vs| vs.contains(&variant.id));
             if applies {
@@ -195,7 +209,8 @@ impl StudyPlan {
             // one, else the scenario's before the variant's set (which may
             // be invalid until the scale applies: three cycles need the
             // tripled duration).
-            let s = crate::load(&self.def.scenario, &ov).map_err(|e| e.to_string())?;
+            let template = self.template.as_ref().map_err(String::clone)?;
+            let s = template.instantiate(&ov).map_err(|e| e.to_string())?;
             let table: toml::Table = s.resolved_table();
             let mut scaled = Vec::new();
             for (k, f) in &variant.scale {

@@ -259,10 +259,21 @@ fn mechanism_row(design: &str, gap_mm: f64, mechs: &[&serde_json::Value]) -> Mec
     }
 }
 
-fn load(name: &str, quick: bool, extra: &[(String, String)]) -> Result<Scenario, ScenarioError> {
-    let mut ov = if quick { crate::batch::quick_overrides(name) } else { Vec::new() };
-    ov.extend_from_slice(extra);
-    crate::load(name, &ov)
+/// Each of [`SCENARIOS`], read and parsed once with the quick overrides
+/// (`--quick`), to be instantiated with each design's and noise's overrides.
+struct Templates(Vec<crate::ScenarioTemplate>);
+
+impl Templates {
+    fn new(quick: bool) -> Result<Self, ScenarioError> {
+        let base = |name: &str| if quick { crate::batch::quick_overrides(name) } else { Vec::new() };
+        Ok(Self(SCENARIOS.iter().map(|name| crate::template(name, &base(name))).collect::<Result<_, _>>()?))
+    }
+
+    /// `name` (one of [`SCENARIOS`]) with the quick overrides, then `extra`.
+    fn load(&self, name: &str, extra: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+        let i = SCENARIOS.iter().position(|n| *n == name).expect("one of the study's scenarios");
+        self.0[i].instantiate(extra)
+    }
 }
 
 fn design_overrides(spec: &super::design::DesignSpec) -> Vec<(String, String)> {
@@ -283,7 +294,8 @@ pub fn run_study(
 ) -> Result<Option<Study>, StudyError> {
     let n_seeds = if quick { QUICK_SEEDS } else { STUDY_SEEDS };
     let seeds: Vec<u64> = (1..=n_seeds).collect();
-    let base = load(SCENARIOS[0], quick, &[])?;
+    let templates = Templates::new(quick)?;
+    let base = templates.load(SCENARIOS[0], &[])?;
     let base_spec = base.downcast::<MaglevScenario>().expect("a maglev scenario").controller.design.spec();
     let specs = compared_specs(&base_spec);
     let mut jobs = Vec::new();
@@ -292,7 +304,7 @@ pub fn run_study(
         let ov = design_overrides(spec);
         let label = spec.label();
         for name in SCENARIOS {
-            let s = load(name, quick, &ov)?;
+            let s = templates.load(name, &ov)?;
             if name == SCENARIOS[0] {
                 let m = s.downcast::<MaglevScenario>().expect("a maglev scenario");
                 let g = &m.controller.gains;
@@ -325,7 +337,7 @@ pub fn run_study(
     for noise in NOISE_SWEEP_V {
         let ov = vec![("sensor.noise_v_rms".to_string(), format!("{noise:?}"))];
         for name in [SCENARIOS[0], SCENARIOS[2]] {
-            let s = load(name, quick, &ov)?;
+            let s = templates.load(name, &ov)?;
             for &seed in &seeds {
                 for c in CONTROLLERS {
                     let mut sc = s.clone();
