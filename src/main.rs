@@ -141,6 +141,10 @@ enum Command {
         /// Run only the I-th of N slices, e.g. 0/4 (join with sweep-merge).
         #[arg(long, value_name = "I/N")]
         shard: Option<String>,
+        /// Finish an interrupted sweep in --out (same arguments): keep the
+        /// samples in DIR/samples.jsonl and run only the others.
+        #[arg(long)]
+        resume: bool,
     },
     /// The claims ledger: every testable claim of both papers, Monte Carlo
     /// over seeds and the priors of what the papers leave unknown (paired
@@ -373,7 +377,7 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             Ok(0)
         }
         Command::Reproduce { out, paper, jobs, quick } => reproduce::run(&out, &paper, jobs, quick),
-        Command::Sweep { scenario, controller, vary, set, samples, grid, seed, jobs, out, shard } => {
+        Command::Sweep { scenario, controller, vary, set, samples, grid, seed, jobs, out, shard, resume } => {
             sweep_cmd::run(sweep_cmd::SweepArgs {
                 scenario,
                 controller,
@@ -385,6 +389,7 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
                 jobs,
                 out,
                 shard,
+                resume,
             })
         }
         Command::SweepMerge { dirs, out } => sweep_cmd::merge(&dirs, &out),

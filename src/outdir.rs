@@ -7,8 +7,9 @@ use std::path::Path;
 
 /// The entries `neuroctl run` writes.
 pub const RUN: &[&str] = &["result.json", "trace.csv", "figures"];
-/// The entries `neuroctl sweep` and `sweep-merge` write.
-pub const SWEEP: &[&str] = &["sweep.json", "sweep.csv", "samples", "figures"];
+/// The entries `neuroctl sweep` and `sweep-merge` write (`samples/`: the
+/// per-sample files of earlier versions, before `samples.jsonl`).
+pub const SWEEP: &[&str] = &["sweep.json", "sweep.csv", "samples.jsonl", "samples", "figures"];
 /// The entries `neuroctl claims` and `claims-merge` write.
 pub const CLAIMS: &[&str] = &["claims.json", "draws.json", "figures"];
 /// The entries `neuroctl reproduce` writes.

@@ -1,5 +1,6 @@
 //! `neuroctl sweep` and `neuroctl sweep-merge`.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -7,8 +8,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{anyhow, Context};
-use neuroctl_sim::io::write_atomic;
-use neuroctl_sim::sweep::{self, SampleResult, SweepOutput, SweepSpec};
+use neuroctl_sim::io::{read_records, write_atomic, RecordLog};
+use neuroctl_sim::sweep::{self, PlannedSample, SampleResult, SamplesHeader, SweepOutput, SweepSpec};
 use rayon::prelude::*;
 
 use crate::{bad_input, internal, Failure};
@@ -25,6 +26,58 @@ pub struct SweepArgs {
     pub jobs: Option<usize>,
     pub out: PathBuf,
     pub shard: Option<String>,
+    pub resume: bool,
+}
+
+/// The file of finished samples: a header line, then one sample per line
+/// as each finishes ([`RecordLog`]: one fsync per batch; an interrupted
+/// sweep keeps every finished sample, and `--resume` runs only the others).
+pub const SAMPLES_FILE: &str = "samples.jsonl";
+
+/// The samples of `todo` already in `path` (a `--resume`), the length of a
+/// cut final record to drop, and whether the header is there (a sweep
+/// killed before its header was whole left none). Refuses a file of
+/// another sweep or slice and a sample that is not one of `todo`'s or
+/// disagrees with its plan.
+fn kept_samples(
+    path: &Path,
+    header: &SamplesHeader,
+    todo: &[PlannedSample],
+) -> Result<(Vec<SampleResult>, usize, bool), Failure> {
+    let shown = path.display();
+    let records = read_records(path, crate::MAX_JSON_BYTES)
+        .map_err(|e| bad_input(anyhow!("--resume: cannot read {shown}: {e} (run without --resume to start over)")))?;
+    if records.cut > 0 {
+        eprintln!("{shown}: ignored an incomplete last record ({} bytes, cut when the sweep was killed)", records.cut);
+    }
+    if records.lines.is_empty() {
+        return Ok((Vec::new(), records.cut, false));
+    }
+    let mut lines = records.lines.iter().enumerate();
+    let found: Option<SamplesHeader> = lines.next().and_then(|(_, l)| serde_json::from_str(l).ok());
+    if found.as_ref() != Some(header) {
+        return Err(bad_input(anyhow!(
+            "--resume: {shown} holds the samples of another sweep (or slice) than these arguments; \
+             give the same arguments, or run without --resume to start over"
+        )));
+    }
+    let planned: BTreeMap<usize, &PlannedSample> = todo.iter().map(|p| (p.index, p)).collect();
+    let mut seen = BTreeSet::new();
+    let mut kept = Vec::new();
+    for (i, line) in lines {
+        let bad = |why: String| bad_input(anyhow!("--resume: {shown}, line {}: {why}", i + 1));
+        let r: SampleResult = serde_json::from_str(line).map_err(|e| bad(format!("not a sample ({e})")))?;
+        let p = planned.get(&r.index).ok_or_else(|| bad(format!("sample {} is not one of this sweep's", r.index)))?;
+        let params: BTreeMap<String, f64> = p.params.iter().cloned().collect();
+        if r.params != params {
+            return Err(bad(format!("sample {} has other parameter values than its plan", r.index)));
+        }
+        if !seen.insert(r.index) {
+            return Err(bad(format!("sample {} is there twice", r.index)));
+        }
+        kept.push(r);
+    }
+    Ok((kept, records.cut, true))
 }
 
 /// Writes sweep.json, sweep.csv and figures/ for `output` into `dir`.
@@ -98,13 +151,46 @@ pub fn run(a: SweepArgs) -> Result<u8, Failure> {
     let range = shard.map(|s| sweep::shard_range(plan.len(), s)).unwrap_or(0..plan.len());
     let todo = &plan[range];
 
-    crate::outdir::clear(&a.out, crate::outdir::SWEEP)
-        .with_context(|| format!("cannot clear {}", a.out.display()))
-        .map_err(internal)?;
-    let samples_dir = a.out.join("samples");
-    std::fs::create_dir_all(&samples_dir)
-        .with_context(|| format!("cannot create {}", samples_dir.display()))
-        .map_err(internal)?;
+    let shard_label = shard.map(|(i, n)| format!("{i}/{n}"));
+    let header = SamplesHeader { spec: spec.clone(), shard: shard_label.clone() };
+    let log_path = a.out.join(SAMPLES_FILE);
+    let header_line = serde_json::to_vec(&header).map_err(internal)?;
+    let (log, kept) = if a.resume {
+        let (kept, cut, has_header) = kept_samples(&log_path, &header, todo)?;
+        // What the interrupted run may have written besides its samples.
+        let results: Vec<&str> = crate::outdir::SWEEP.iter().copied().filter(|n| *n != SAMPLES_FILE).collect();
+        crate::outdir::clear(&a.out, &results)
+            .with_context(|| format!("cannot clear {}", a.out.display()))
+            .map_err(internal)?;
+        let log = RecordLog::reopen(&log_path, cut)
+            .and_then(|log| {
+                if !has_header {
+                    log.append(&header_line)?;
+                }
+                Ok(log)
+            })
+            .with_context(|| format!("cannot append to {}", log_path.display()))
+            .map_err(internal)?;
+        eprintln!("resuming: {} of {} samples kept from {}", kept.len(), todo.len(), log_path.display());
+        (log, kept)
+    } else {
+        crate::outdir::clear(&a.out, crate::outdir::SWEEP)
+            .with_context(|| format!("cannot clear {}", a.out.display()))
+            .map_err(internal)?;
+        std::fs::create_dir_all(&a.out)
+            .with_context(|| format!("cannot create {}", a.out.display()))
+            .map_err(internal)?;
+        let log = RecordLog::create(&log_path)
+            .and_then(|log| {
+                log.append(&header_line)?;
+                Ok(log)
+            })
+            .with_context(|| format!("cannot write {}", log_path.display()))
+            .map_err(internal)?;
+        (log, Vec::new())
+    };
+    let kept_index: BTreeSet<usize> = kept.iter().map(|r| r.index).collect();
+    let left: Vec<&PlannedSample> = todo.iter().filter(|p| !kept_index.contains(&p.index)).collect();
     let template = sweep::template(&spec);
     let cancel = crate::reproduce::interrupt_flag();
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -113,25 +199,26 @@ pub fn run(a: SweepArgs) -> Result<u8, Failure> {
             indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} ETA {eta}")
                 .expect("a valid template"),
         );
+        b.set_position(kept.len() as u64);
         b
     });
-    let done = AtomicUsize::new(0);
+    let done = AtomicUsize::new(kept.len());
     let write_error = Mutex::new(None::<anyhow::Error>);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(internal)?;
     let results: Vec<Option<SampleResult>> = pool.install(|| {
-        todo.par_iter()
+        left.par_iter()
             .map(|p| {
                 if cancel.load(Ordering::SeqCst) {
                     return None;
                 }
                 let r = sweep::run_sample(&spec, &template, p);
                 // Each sample is kept as soon as it finishes.
-                let path = samples_dir.join(format!("{:06}.json", r.index));
-                let written = serde_json::to_vec(&r)
-                    .map_err(std::io::Error::other)
-                    .and_then(|bytes| write_atomic(&path, |w| w.write_all(&bytes)));
+                let written = serde_json::to_vec(&r).map_err(std::io::Error::other).and_then(|line| log.append(&line));
                 if let Err(e) = written {
-                    write_error.lock().expect("lock").get_or_insert(anyhow!("cannot write {}: {e}", path.display()));
+                    write_error
+                        .lock()
+                        .expect("lock")
+                        .get_or_insert(anyhow!("cannot write {}: {e}", log_path.display()));
                 }
                 let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                 match &bar {
@@ -146,15 +233,22 @@ pub fn run(a: SweepArgs) -> Result<u8, Failure> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let synced = log.finish().with_context(|| format!("cannot write {}", log_path.display()));
     if let Some(e) = write_error.into_inner().expect("lock") {
         return Err(internal(e));
     }
-    let finished: Vec<SampleResult> = results.into_iter().flatten().collect();
+    synced.map_err(internal)?;
+    let mut finished = kept;
+    finished.extend(results.into_iter().flatten());
     if cancel.load(Ordering::SeqCst) {
-        eprintln!("interrupted: {} of {} samples kept in {}", finished.len(), todo.len(), samples_dir.display());
+        eprintln!(
+            "interrupted: {} of {} samples kept in {} (rerun with --resume to finish)",
+            finished.len(),
+            todo.len(),
+            log_path.display()
+        );
         return Ok(130);
     }
-    let shard_label = shard.map(|(i, n)| format!("{i}/{n}"));
     let output = SweepOutput::new(&spec, finished, shard_label);
     write_sweep(&a.out, &output)?;
     print_summary(&output);

@@ -399,10 +399,12 @@ fn outputs_of_an_earlier_run_are_cleared_and_foreign_files_kept() {
     assert!(dir.join("notes.txt").exists());
     assert!(dir.join("result.json").exists());
 
-    // A sweep into a used folder drops the old samples.
+    // A sweep into a used folder drops the old samples (an earlier
+    // version's samples/ folder too).
     let sweep = tmp("stale-sweep");
     std::fs::create_dir_all(sweep.join("samples")).unwrap();
     std::fs::write(sweep.join("samples").join("000099.json"), b"{}").unwrap();
+    std::fs::write(sweep.join("samples.jsonl"), b"{\"index\":99}\n").unwrap();
     let o = neuroctl(&[
         "sweep",
         "maglev-sine-1hz",
@@ -420,9 +422,14 @@ fn outputs_of_an_earlier_run_are_cleared_and_foreign_files_kept() {
         sweep.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let left: Vec<_> = std::fs::read_dir(sweep.join("samples")).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(left.len(), 2, "{left:?}");
-    assert!(!sweep.join("samples").join("000099.json").exists());
+    assert!(!sweep.join("samples").exists(), "an earlier version's samples/ was left");
+    let log = std::fs::read_to_string(sweep.join("samples.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = log.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 3, "a header and the two samples: {log}");
+    assert!(lines[0].get("spec").is_some(), "{log}");
+    let mut index: Vec<u64> = lines[1..].iter().map(|l| l["index"].as_u64().unwrap()).collect();
+    index.sort();
+    assert_eq!(index, [0, 1], "{log}");
 }
 
 #[test]

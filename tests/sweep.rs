@@ -159,3 +159,128 @@ fn bad_vary_keys_and_distributions_are_rejected_clearly() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A command still running after this long is a hang (not a timing
+/// assertion).
+const HANG: std::time::Duration = std::time::Duration::from_secs(120);
+
+/// The complete lines of `dir/samples.jsonl` (0 when it is not there yet).
+fn complete_lines(dir: &std::path::Path) -> usize {
+    std::fs::read(dir.join("samples.jsonl")).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+}
+
+/// Starts a sweep of six samples of a few seconds each into `out`, waits
+/// until the first sample is in `samples.jsonl`, sends `signal` and
+/// returns the process's exit code.
+fn interrupted_sweep(args: &[String], signal: &str) -> Option<i32> {
+    let out = std::path::PathBuf::from(args.last().unwrap());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_neuroctl"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("runs");
+    let start = std::time::Instant::now();
+    while complete_lines(&out) < 2 {
+        assert!(child.try_wait().unwrap().is_none(), "the sweep ended before its first sample was caught");
+        assert!(start.elapsed() < HANG, "no sample after {HANG:?}");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let sent = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+    assert!(sent.success(), "kill {signal}");
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > HANG {
+            let _ = child.kill();
+            panic!("the sweep still runs {HANG:?} after {signal}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait().unwrap().code()
+}
+
+#[test]
+fn an_interrupted_sweep_keeps_whole_samples_and_a_resume_finishes_it_as_one_run_would() {
+    let args = |out: &std::path::Path, extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = [
+            "sweep",
+            "maglev-sine-1hz",
+            "--controller",
+            "pid",
+            "--set",
+            "sim.duration_s=150",
+            "--vary",
+            "plant.mass_kg=scale:0.9:1.1",
+            "--samples",
+            "6",
+            "--seed",
+            "5",
+            "--jobs",
+            "1",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a.extend(["--out".to_string(), out.to_str().unwrap().to_string()]);
+        a
+    };
+    let run = |a: Vec<String>| Command::new(env!("CARGO_BIN_EXE_neuroctl")).args(a).output().expect("runs");
+    let whole = tmp("resume-whole");
+    let o = run(args(&whole, &[]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(complete_lines(&whole), 7, "a header and six samples");
+
+    // SIGINT: the sample under way finishes; every line is whole.
+    let cut = tmp("resume-sigint");
+    assert_eq!(interrupted_sweep(&args(&cut, &[]), "-INT"), Some(130));
+    assert!(!cut.join("sweep.json").exists(), "an interrupted sweep wrote sweep.json");
+    let text = std::fs::read_to_string(cut.join("samples.jsonl")).unwrap();
+    assert!(text.ends_with('\n'), "a cut record after SIGINT");
+    let kept = text.lines().count() - 1;
+    assert!((1..6).contains(&kept), "{kept} samples kept");
+    for l in text.lines() {
+        serde_json::from_str::<serde_json::Value>(l).expect("a whole JSON record");
+    }
+    // A record cut by a kill -9 is dropped, and said so.
+    let mut f = std::fs::OpenOptions::new().append(true).open(cut.join("samples.jsonl")).unwrap();
+    std::io::Write::write_all(&mut f, b"{\"index\":5,\"par").unwrap();
+    drop(f);
+    // Another sweep's arguments are refused.
+    let o = run(args(&cut, &["--set", "sensor.noise_v_rms=0.002", "--resume"]));
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("another sweep"));
+    let o = run(args(&cut, &["--resume"]));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("ignored an incomplete last record"), "{err}");
+    assert!(err.contains(&format!("resuming: {kept} of 6 samples kept")), "{err}");
+    for f in ["sweep.json", "sweep.csv"] {
+        assert!(std::fs::read(cut.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap(), "{f} differs");
+    }
+    assert_eq!(complete_lines(&cut), 7);
+
+    // kill -9 at any moment (here of one shard): what is there is whole
+    // records and maybe a cut last one; a resume finishes the shard, and
+    // sweep-merge joins it with the other into the sweep run whole.
+    let killed = tmp("resume-kill");
+    assert_eq!(interrupted_sweep(&args(&killed, &["--shard", "1/2"]), "-KILL"), None);
+    let o = run(args(&killed, &["--shard", "1/2", "--resume"]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let other = tmp("resume-other");
+    assert!(run(args(&other, &["--shard", "0/2"])).status.success());
+    let merged = tmp("resume-merged");
+    let o = neuroctl(&[
+        "sweep-merge",
+        other.to_str().unwrap(),
+        killed.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["sweep.json", "sweep.csv"] {
+        assert!(std::fs::read(merged.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap(), "merged {f} differs");
+    }
+    for d in [whole, cut, killed, other, merged] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

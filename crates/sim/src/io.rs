@@ -1,6 +1,9 @@
 //! Atomic output: every file is written to a temporary sibling and renamed
 //! into place, so a reader (or an interrupted run) sees either the previous
-//! complete file or the new complete file, never half of one.
+//! complete file or the new complete file, never half of one. The one
+//! exception is a log of many small results ([`RecordLog`], a sweep's
+//! samples): appended line by line, synced once per batch, read back
+//! without a record cut by a kill ([`read_records`]).
 
 //!
 //! The temporary files being written are registered while they exist, so an
@@ -128,6 +131,138 @@ where
     file.commit()
 }
 
+/// A log of one-line records (JSON Lines) appended as results finish: the
+/// one file of many small results (a sweep's samples), where a file per
+/// result would cost an fsync each.
+///
+/// - Each record goes in with one `write_all` of the whole line, newline
+///   included, under a lock, to a file opened `O_APPEND`: records never
+///   interleave, and the file only ever grows by whole lines.
+/// - `sync_data` runs once per batch: after [`SYNC_EVERY_RECORDS`] records,
+///   or at the first append [`SYNC_EVERY`] after the last sync, and at
+///   [`RecordLog::finish`].
+/// - A process killed mid-write (`kill -9`, a power cut before the sync)
+///   can leave at most a final line without its newline;
+///   [`read_records`] ignores it and says so. An interrupt (SIGINT,
+///   SIGTERM) lets the records under way finish, so every line is whole.
+#[derive(Debug)]
+pub struct RecordLog {
+    state: Mutex<LogState>,
+    path: PathBuf,
+}
+
+#[derive(Debug)]
+struct LogState {
+    file: fs::File,
+    unsynced: usize,
+    last_sync: std::time::Instant,
+    line: Vec<u8>,
+}
+
+/// Records per `sync_data` of a [`RecordLog`].
+pub const SYNC_EVERY_RECORDS: usize = 64;
+
+/// The longest a [`RecordLog`] leaves records unsynced while appending.
+pub const SYNC_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
+
+impl RecordLog {
+    /// Creates `path` empty (replacing a file there), for appending.
+    pub fn create(path: &Path) -> io::Result<Self> {
+        match fs::remove_file(path) {
+            Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
+            _ => {}
+        }
+        Self::open(path, fs::OpenOptions::new().append(true).create_new(true))
+    }
+
+    /// Opens the existing log at `path` to append to it, first cutting off
+    /// a final line without its newline (`cut`: its length in bytes, from
+    /// [`read_records`]), so new records start on a line of their own.
+    pub fn reopen(path: &Path, cut: usize) -> io::Result<Self> {
+        if cut > 0 {
+            let f = fs::OpenOptions::new().write(true).open(path)?;
+            let len = f.metadata()?.len();
+            f.set_len(len.saturating_sub(cut as u64))?;
+            f.sync_data()?;
+        }
+        Self::open(path, fs::OpenOptions::new().append(true))
+    }
+
+    fn open(path: &Path, options: &fs::OpenOptions) -> io::Result<Self> {
+        let file = options.open(path)?;
+        let state =
+            LogState { file, unsynced: 0, last_sync: std::time::Instant::now(), line: Vec::with_capacity(1024) };
+        Ok(Self { state: Mutex::new(state), path: path.to_path_buf() })
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends one record (`record` must hold no newline: compact JSON
+    /// never does) with its newline, in one write; syncs when a batch is
+    /// full.
+    pub fn append(&self, record: &[u8]) -> io::Result<()> {
+        if record.contains(&b'\n') {
+            return Err(io::Error::new(io::ErrorKind::InvalidInput, "a record must be one line"));
+        }
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let LogState { file, unsynced, last_sync, line } = &mut *st;
+        line.clear();
+        line.extend_from_slice(record);
+        line.push(b'\n');
+        file.write_all(line)?;
+        *unsynced += 1;
+        if *unsynced >= SYNC_EVERY_RECORDS || last_sync.elapsed() >= SYNC_EVERY {
+            file.sync_data()?;
+            *unsynced = 0;
+            *last_sync = std::time::Instant::now();
+        }
+        Ok(())
+    }
+
+    /// Syncs the records not yet synced.
+    pub fn sync(&self) -> io::Result<()> {
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if st.unsynced > 0 {
+            st.file.sync_data()?;
+            st.unsynced = 0;
+            st.last_sync = std::time::Instant::now();
+        }
+        Ok(())
+    }
+
+    /// Syncs the last batch and closes the file.
+    pub fn finish(self) -> io::Result<()> {
+        self.sync()
+    }
+}
+
+/// The records of a [`RecordLog`] file: its complete lines, and the length
+/// in bytes of a final line without its newline (a record cut by a kill),
+/// which is not among them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Records {
+    /// The complete lines, without their newlines.
+    pub lines: Vec<String>,
+    /// Bytes of an incomplete final line (0: none).
+    pub cut: usize,
+}
+
+/// Reads a [`RecordLog`] file (at most `max` bytes): its complete lines; a
+/// final line without its newline is left out and counted in
+/// [`Records::cut`]. A complete line that is not UTF-8 is an error.
+pub fn read_records(path: &Path, max: u64) -> io::Result<Records> {
+    let bytes = crate::read_limited(path, max)?;
+    let end = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let text = std::str::from_utf8(&bytes[..end]).map_err(|e| {
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+        io::Error::new(io::ErrorKind::InvalidData, format!("line {line} is not UTF-8 text"))
+    })?;
+    Ok(Records { lines: text.lines().map(str::to_string).collect(), cut: bytes.len() - end })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -145,6 +280,52 @@ mod tests {
         assert!(r.is_err());
         assert_eq!(fs::read_to_string(&p).unwrap(), "two");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_record_log_holds_whole_lines_and_its_reader_drops_a_cut_last_line() {
+        let dir = std::env::temp_dir().join(format!("neuroctl-io-log-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("log.jsonl");
+        let log = RecordLog::create(&p).unwrap();
+        // More than one batch, from several threads.
+        std::thread::scope(|s| {
+            for t in 0..4 {
+                let log = &log;
+                s.spawn(move || {
+                    for i in 0..50 {
+                        log.append(format!("{{\"t\":{t},\"i\":{i}}}").as_bytes()).unwrap();
+                    }
+                });
+            }
+        });
+        assert!(log.append(b"two\nlines").is_err(), "a record with a newline is refused");
+        log.finish().unwrap();
+        let r = read_records(&p, 1 << 20).unwrap();
+        assert_eq!((r.lines.len(), r.cut), (200, 0));
+        for t in 0..4 {
+            let mine: Vec<&String> = r.lines.iter().filter(|l| l.starts_with(&format!("{{\"t\":{t},"))).collect();
+            let want: Vec<String> = (0..50).map(|i| format!("{{\"t\":{t},\"i\":{i}}}")).collect();
+            assert_eq!(mine, want.iter().collect::<Vec<_>>(), "thread {t}'s records, whole and in order");
+        }
+        // A record cut by a kill: ignored by the reader, cut off by a reopen.
+        let mut f = fs::OpenOptions::new().append(true).open(&p).unwrap();
+        let cut = b"{\"t\":9,\"i\"";
+        f.write_all(cut).unwrap();
+        drop(f);
+        let r = read_records(&p, 1 << 20).unwrap();
+        assert_eq!((r.lines.len(), r.cut), (200, cut.len()));
+        let log = RecordLog::reopen(&p, r.cut).unwrap();
+        log.append(b"{\"t\":9}").unwrap();
+        log.finish().unwrap();
+        let r = read_records(&p, 1 << 20).unwrap();
+        assert_eq!((r.lines.len(), r.cut), (201, 0));
+        assert_eq!(r.lines[200], "{\"t\":9}");
+        // `create` starts over.
+        RecordLog::create(&p).unwrap().finish().unwrap();
+        assert_eq!(read_records(&p, 1 << 20).unwrap(), Records { lines: vec![], cut: 0 });
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -198,6 +198,18 @@ pub struct SweepSpec {
     pub seed: u64,
 }
 
+/// The first line of a sweep's `samples.jsonl` (the samples follow, one a
+/// line, as they finish): which sweep and slice they belong to, so that a
+/// resumed sweep never mixes the samples of two.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplesHeader {
+    /// The sweep.
+    pub spec: SweepSpec,
+    /// `"I/N"` for a shard.
+    pub shard: Option<String>,
+}
+
 /// One planned sample: its index and its parameter values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedSample {
