@@ -572,7 +572,7 @@ impl Scenario {
     /// The fully resolved document as a TOML table: every value explicit,
     /// the derived ones too (what `--set` and the sweeps look keys up in).
     pub fn resolved_table(&self) -> toml::Table {
-        self.body_toml().expect("a resolved scenario always serializes").parse().expect("a resolved scenario parses")
+        self.body_table().expect("a resolved scenario always serializes")
     }
 
     /// The fully resolved scenario as TOML, every default explicit, with a
@@ -682,6 +682,23 @@ mod tests {
             }
         }
         assert!(errors >= 6 * crate::builtin::BUILTIN.len(), "the bad overrides were refused ({errors})");
+    }
+
+    #[test]
+    fn the_resolved_table_is_the_resolved_text_parsed() {
+        let mut checked = 0;
+        for (name, _) in crate::builtin::BUILTIN {
+            for set in [ov(&[]), ov(&[("sim.seed", "18446744073709551615"), ("sim.duration_s", "30")])] {
+                let Ok(s) = crate::load(name, &set) else { continue };
+                checked += 1;
+                let text: toml::Table = s.body_toml().unwrap().parse().unwrap();
+                // The same values, bit for bit (floats as their bits: NaN
+                // is not equal to itself).
+                assert_eq!(format!("{:?}", s.resolved_table()), format!("{text:?}"), "{name} {set:?}");
+                assert_eq!(s.resolved_table(), text, "{name} {set:?}");
+            }
+        }
+        assert!(checked >= 2 * crate::builtin::BUILTIN.len() - 2, "{checked} scenarios checked");
     }
 
     #[test]

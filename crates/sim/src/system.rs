@@ -70,6 +70,9 @@ pub trait SystemScenario: Debug + Send + Sync + 'static {
     fn set_seed(&mut self, seed: u64);
     /// The resolved document as TOML (without the header comments).
     fn body_toml(&self) -> Result<String, toml::ser::Error>;
+    /// The resolved document as a TOML table: [`Self::body_toml`] parsed,
+    /// serialized straight to the table without the text.
+    fn body_table(&self) -> Result<toml::Table, toml::ser::Error>;
     /// Checks every value.
     fn validate(&self) -> Result<(), Invalid>;
     /// Runs `controller` (one of [`SystemInfo::controllers`]) and returns

@@ -76,6 +76,9 @@ impl SystemScenario for MaglevScenario {
     fn body_toml(&self) -> Result<String, toml::ser::Error> {
         toml::to_string(self)
     }
+    fn body_table(&self) -> Result<toml::Table, toml::ser::Error> {
+        toml::Table::try_from(self)
+    }
     fn validate(&self) -> Result<(), Invalid> {
         MaglevScenario::validate(self)
     }
