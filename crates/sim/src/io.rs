@@ -157,6 +157,9 @@ struct LogState {
     unsynced: usize,
     last_sync: std::time::Instant,
     line: Vec<u8>,
+    /// A write failed (the disk full …): it may have left part of a line,
+    /// so nothing more is appended after it.
+    failed: bool,
 }
 
 /// Records per `sync_data` of a [`RecordLog`].
@@ -190,8 +193,13 @@ impl RecordLog {
 
     fn open(path: &Path, options: &fs::OpenOptions) -> io::Result<Self> {
         let file = options.open(path)?;
-        let state =
-            LogState { file, unsynced: 0, last_sync: std::time::Instant::now(), line: Vec::with_capacity(1024) };
+        let state = LogState {
+            file,
+            unsynced: 0,
+            last_sync: std::time::Instant::now(),
+            line: Vec::with_capacity(1024),
+            failed: false,
+        };
         Ok(Self { state: Mutex::new(state), path: path.to_path_buf() })
     }
 
@@ -202,17 +210,24 @@ impl RecordLog {
 
     /// Appends one record (`record` must hold no newline: compact JSON
     /// never does) with its newline, in one write; syncs when a batch is
-    /// full.
+    /// full. After a failed write nothing more is appended (the failure
+    /// may have left part of a line, which must stay the last one).
     pub fn append(&self, record: &[u8]) -> io::Result<()> {
         if record.contains(&b'\n') {
             return Err(io::Error::new(io::ErrorKind::InvalidInput, "a record must be one line"));
         }
         let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
-        let LogState { file, unsynced, last_sync, line } = &mut *st;
+        let LogState { file, unsynced, last_sync, line, failed } = &mut *st;
+        if *failed {
+            return Err(io::Error::other("an earlier write to this file failed"));
+        }
         line.clear();
         line.extend_from_slice(record);
         line.push(b'\n');
-        file.write_all(line)?;
+        if let Err(e) = file.write_all(line) {
+            *failed = true;
+            return Err(e);
+        }
         *unsynced += 1;
         if *unsynced >= SYNC_EVERY_RECORDS || last_sync.elapsed() >= SYNC_EVERY {
             file.sync_data()?;
@@ -327,5 +342,16 @@ mod tests {
         RecordLog::create(&p).unwrap().finish().unwrap();
         assert_eq!(read_records(&p, 1 << 20).unwrap(), Records { lines: vec![], cut: 0 });
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_record_log_appends_nothing_after_a_failed_write() {
+        // /dev/full refuses every write (ENOSPC).
+        let log = RecordLog::reopen(Path::new("/dev/full"), 0).unwrap();
+        let first = log.append(b"{}").unwrap_err();
+        assert_eq!(first.raw_os_error(), Some(28), "{first}");
+        let then = log.append(b"{}").unwrap_err().to_string();
+        assert!(then.contains("an earlier write"), "{then}");
     }
 }
