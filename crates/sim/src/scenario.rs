@@ -392,6 +392,63 @@ pub enum Deser {
     Toml(toml::de::Error),
     /// A value outside its range or inconsistent with another.
     Invalid(Invalid),
+    /// A generated document could not be written as text (its message).
+    Write(String),
+}
+
+/// A document to deserialize: its parsed table, and its text — the file's,
+/// or for a generated document (a file with `--set`s) written from the
+/// table only when needed.
+///
+/// A generated document is deserialized from its table (the same values:
+/// the text is the table written out); when that fails, the document is
+/// written and deserialized from its text, so the error and its message
+/// (the key and value at the error's place in the text) are those of the
+/// text.
+#[derive(Debug)]
+pub struct Source<'a> {
+    table: &'a toml::Table,
+    text: std::cell::OnceCell<Result<std::borrow::Cow<'a, str>, String>>,
+    generated: bool,
+}
+
+impl<'a> Source<'a> {
+    /// A file's text and its parsed form: deserialized from the text.
+    pub fn text(doc: &'a str, table: &'a toml::Table) -> Self {
+        Self { table, text: std::cell::OnceCell::from(Ok(std::borrow::Cow::Borrowed(doc))), generated: false }
+    }
+
+    /// A generated document: deserialized from the table.
+    pub fn generated(table: &'a toml::Table) -> Self {
+        Self { table, text: std::cell::OnceCell::new(), generated: true }
+    }
+
+    /// The parsed document (to tell which keys were given).
+    pub fn table(&self) -> &toml::Table {
+        self.table
+    }
+
+    /// The text (written from the table at the first call, for a
+    /// generated document).
+    pub fn doc(&self) -> Result<&str, Deser> {
+        let text = self
+            .text
+            .get_or_init(|| toml::to_string(self.table).map(std::borrow::Cow::Owned).map_err(|e| e.to_string()));
+        match text {
+            Ok(t) => Ok(t),
+            Err(m) => Err(Deser::Write(m.clone())),
+        }
+    }
+
+    /// The document as a `T`.
+    pub fn deserialize<T: serde::de::DeserializeOwned>(&self) -> Result<T, Deser> {
+        if self.generated {
+            if let Ok(v) = T::deserialize(self.table.clone()) {
+                return Ok(v);
+            }
+        }
+        toml::from_str(self.doc()?).map_err(Deser::Toml)
+    }
 }
 
 #[derive(Deserialize)]
@@ -404,15 +461,15 @@ struct Peek {
     meta: PeekMeta,
 }
 
-/// The system a document names, from the registry. `table` is `doc`
-/// parsed: a known name at `meta.system` is read from it; anything else is
-/// read from `doc`, for the error's key and position.
-fn system_of(doc: &str, table: &toml::Table) -> Result<&'static SystemInfo, Deser> {
-    let named = table.get("meta").and_then(|m| m.get("system")).and_then(toml::Value::as_str);
+/// The system a document names, from the registry: a known name at
+/// `meta.system` is read from the table; anything else from the text, for
+/// the error's key and position.
+fn system_of(src: &Source) -> Result<&'static SystemInfo, Deser> {
+    let named = src.table().get("meta").and_then(|m| m.get("system")).and_then(toml::Value::as_str);
     if let Some(system) = named.and_then(crate::system::find) {
         return Ok(system);
     }
-    let peek: Peek = toml::from_str(doc).map_err(Deser::Toml)?;
+    let peek: Peek = toml::from_str(src.doc()?).map_err(Deser::Toml)?;
     crate::system::find(&peek.meta.system).ok_or_else(|| {
         Deser::Invalid(Invalid::text(
             "meta.system",
@@ -422,11 +479,12 @@ fn system_of(doc: &str, table: &toml::Table) -> Result<&'static SystemInfo, Dese
     })
 }
 
-/// Parses `doc` (whose parsed form is `table`) into the scenario of the
-/// system it names, resolves computed defaults and validates it.
-fn from_table_text(doc: &str, table: &toml::Table, origin: &str) -> Result<Scenario, Deser> {
-    let system = system_of(doc, table)?;
-    let mut scenario = (system.parse)(doc, table)?;
+/// Parses the document into the scenario of the system it names, resolves
+/// computed defaults and validates it.
+fn from_source(src: &Source, origin: &str) -> Result<Scenario, Deser> {
+    let table = src.table();
+    let system = system_of(src)?;
+    let mut scenario = (system.parse)(src)?;
     let meta = scenario.meta_mut();
     if meta.name.is_empty() {
         // A minimal file needs no name: its stem names it.
@@ -498,12 +556,13 @@ impl ScenarioTemplate {
         use crate::error::toml_error;
         let mut table: toml::Table = text.parse().map_err(|e| toml_error(origin, text, &e, true))?;
         // The file itself must be right, so its errors point at its own lines.
-        let file = from_table_text(text, &table, origin).map_err(|e| match e {
+        let file = from_source(&Source::text(text, &table), origin).map_err(|e| match e {
             Deser::Toml(e) => toml_error(origin, text, &e, true),
             Deser::Invalid(invalid) => {
                 let line = crate::error::locate_line(text, &invalid.key);
                 ScenarioError::Invalid { origin: origin.into(), line, invalid }
             }
+            Deser::Write(message) => write_error(origin.into(), &message),
         })?;
         for (key, value) in base {
             crate::overrides::apply(&mut table, key, value)?;
@@ -533,16 +592,13 @@ impl ScenarioTemplate {
                 .join(" ");
             format!("{} with --set {keys}", self.origin)
         };
-        let doc = toml::to_string(&table).map_err(|e| ScenarioError::Toml {
-            origin: with(),
-            line: None,
-            column: None,
-            message: crate::error::escape(&e.to_string()),
-        })?;
-        from_table_text(&doc, &table, &self.origin).map_err(|e| match e {
-            // The document is generated: no line, but the full key.
-            Deser::Toml(e) => toml_error(&with(), &doc, &e, false),
+        let src = Source::generated(&table);
+        from_source(&src, &self.origin).map_err(|e| match e {
+            // The document is generated: no line, but the full key (the
+            // text was written to read the error from).
+            Deser::Toml(e) => toml_error(&with(), src.doc().unwrap_or_default(), &e, false),
             Deser::Invalid(invalid) => ScenarioError::Invalid { origin: with(), line: None, invalid },
+            Deser::Write(message) => write_error(with(), &message),
         })
     }
 
@@ -555,6 +611,11 @@ impl ScenarioTemplate {
     pub fn base(&self) -> &[(String, String)] {
         &self.base
     }
+}
+
+/// A document that could not be written as text, as a [`ScenarioError`].
+fn write_error(origin: String, message: &str) -> ScenarioError {
+    ScenarioError::Toml { origin, line: None, column: None, message: crate::error::escape(message) }
 }
 
 impl Scenario {
@@ -608,12 +669,13 @@ mod tests {
         let origin = format!("built-in scenario `{name}`");
         let text = crate::builtin::get(name).expect("a built-in");
         let mut table: toml::Table = text.parse().map_err(|e| toml_error(&origin, text, &e, true))?;
-        let file_scenario = from_table_text(text, &table, &origin).map_err(|e| match e {
+        let file_scenario = from_source(&Source::text(text, &table), &origin).map_err(|e| match e {
             Deser::Toml(e) => toml_error(&origin, text, &e, true),
             Deser::Invalid(invalid) => {
                 let line = crate::error::locate_line(text, &invalid.key);
                 ScenarioError::Invalid { origin: origin.clone(), line, invalid }
             }
+            Deser::Write(m) => panic!("{m}"),
         })?;
         if overrides.is_empty() {
             return Ok(file_scenario);
@@ -623,10 +685,12 @@ mod tests {
         }
         let keys = overrides.iter().map(|(k, v)| crate::error::clip(&format!("{k}={v}"))).collect::<Vec<_>>().join(" ");
         let with = format!("{origin} with --set {keys}");
+        // Deserialized from the written text, as before templates.
         let doc = toml::to_string(&table).unwrap();
-        from_table_text(&doc, &table, &origin).map_err(|e| match e {
+        from_source(&Source::text(&doc, &table), &origin).map_err(|e| match e {
             Deser::Toml(e) => toml_error(&with, &doc, &e, false),
             Deser::Invalid(invalid) => ScenarioError::Invalid { origin: with, line: None, invalid },
+            Deser::Write(m) => panic!("{m}"),
         })
     }
 
@@ -660,6 +724,14 @@ mod tests {
             ov(&[("meta.controller", "no-such-controller")]),
             ov(&[("sim.seed", "3"), ("sim.dt_s.x", "1")]),
             ov(&[("sim", "1")]),
+            // Keys of one system (for the other: unknown keys): a kind, an
+            // array, an integer, a string, each valid and not.
+            ov(&[("controller.design.gaps_mm", "[2, 4.5, 6]"), ("sensor.adc_bits", "12")]),
+            ov(&[("controller.design.method", "no-such-method")]),
+            ov(&[("controller.design.gaps_mm", "[2, \"x\"]")]),
+            ov(&[("plant.x.encoder_on", "motor"), ("plant.loads", "[]")]),
+            ov(&[("plant.x.encoder_on", "nowhere")]),
+            ov(&[("plant.x.dac_bits", "-3")]),
         ];
         let mut errors = 0;
         for (name, _) in crate::builtin::BUILTIN {

@@ -12,7 +12,7 @@ use std::fmt::Debug;
 
 use crate::error::Invalid;
 use crate::sampled::RowSink;
-use crate::scenario::{Deser, Meta, SimSettings};
+use crate::scenario::{Deser, Meta, SimSettings, Source};
 use crate::trace::Trace;
 
 /// A controller a system offers.
@@ -40,10 +40,10 @@ pub struct SystemInfo {
     pub controllers: &'static [ControllerInfo],
     /// The paper's experiments, in report order.
     pub experiments: &'static [Experiment],
-    /// Parses a document of this system (`doc` is the text, `table` its
-    /// parsed form, to tell which keys were given) and resolves its computed
-    /// defaults; validation follows in [`SystemScenario::validate`].
-    pub parse: fn(doc: &str, table: &toml::Table) -> Result<Scenario, Deser>,
+    /// Parses a document of this system (its table tells which keys were
+    /// given) and resolves its computed defaults; validation follows in
+    /// [`SystemScenario::validate`].
+    pub parse: fn(src: &Source) -> Result<Scenario, Deser>,
     /// `--set` overrides that shorten one of its experiments for smoke tests
     /// (`--quick`): every metric window still exists.
     pub quick_overrides: fn(scenario: &str) -> &'static [(&'static str, &'static str)],

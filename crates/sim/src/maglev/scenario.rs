@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use super::design::{design, DesignMethod, DesignSpec, LoopModel};
 use crate::error::Invalid;
-use crate::scenario::{Deser, Meta, SimConfig, SimDefaults};
+use crate::scenario::{Deser, Meta, SimConfig, SimDefaults, Source};
 use crate::system::Scenario;
 use neuroctl_core::control::pid::PidGains;
 use neuroctl_core::control::self_tuning_pid::{Action, GainTuning, IdentifierInput, SelfTuningPidParams};
@@ -679,8 +679,9 @@ impl MaglevScenario {
     /// follow `[controller.design]` (key by key), rates not given follow
     /// the relative rule on the resolved gains; the initial current is
     /// resolved.
-    pub(crate) fn parse(doc: &str, table: &toml::Table) -> Result<Scenario, Deser> {
-        let mut s: MaglevScenario = toml::from_str(doc).map_err(Deser::Toml)?;
+    pub(crate) fn parse(src: &Source) -> Result<Scenario, Deser> {
+        let mut s: MaglevScenario = src.deserialize()?;
+        let table = src.table();
         let given = |section: &str, key: &str| {
             table.get("controller").and_then(|c| c.get(section)).is_some_and(|g| g.get(key).is_some())
         };

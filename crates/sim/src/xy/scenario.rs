@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::check::Limits;
 use crate::error::{check::*, Invalid};
-use crate::scenario::{Deser, Meta, SimConfig, SimDefaults};
+use crate::scenario::{Deser, Meta, SimConfig, SimDefaults, Source};
 use crate::system::Scenario;
 use neuroctl_core::control::rrnn_smc::{AxisControllerParams, Law};
 use neuroctl_core::plants::xy_table::{AxisParams, ComplianceParams, CouplingParams, FrictionParams, XyTableParams};
@@ -819,8 +819,8 @@ impl XyScenario {
     }
 
     /// Parses an X-Y table document (the registry's `parse`).
-    pub(crate) fn parse(doc: &str, _table: &toml::Table) -> Result<Scenario, Deser> {
-        let mut s: XyScenario = toml::from_str(doc).map_err(Deser::Toml)?;
+    pub(crate) fn parse(src: &Source) -> Result<Scenario, Deser> {
+        let mut s: XyScenario = src.deserialize()?;
         s.resolve();
         Ok(Scenario::new(s))
     }
