@@ -472,6 +472,7 @@ pub fn simulate(s: &XyScenario, law: Law) -> Trace {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::xy::scenario::XyReference;
     use neuroctl_core::plants::xy_table::{X_CURRENT, Y_CURRENT};
 
     fn scenario(name: &str, set: &[(&str, &str)]) -> XyScenario {
@@ -504,8 +505,9 @@ mod tests {
                 }
                 assert!(steady.iter().any(|i| i.abs() > 0.01), "{name}: the steady current is not trivial: {steady:?}");
                 let mut row = vec![0.0; COLUMNS.len()];
-                let mut k = 0;
-                while l.t_s() < CLEAN_START_S {
+                // A count of samples, not a loop on the rig's clock: a clock
+                // stuck at 0 would never end it.
+                for k in 0..(CLEAN_START_S / s.sim.dt_s).round() as usize {
                     l.step(&mut row).unwrap();
                     let u = [row[7], row[8]];
                     if k == 0 {
@@ -523,7 +525,6 @@ mod tests {
                     for a in 0..2 {
                         assert!(u[a].abs() < l.rig().drive_chain(a).limit_a, "{name} {law:?} k = {k}: U = {u:?}");
                     }
-                    k += 1;
                 }
             }
         }
@@ -692,5 +693,272 @@ mod tests {
         }
         // The table moved through many counts: the reading error spans them.
         assert!(off.iter().all(|o| *o > 0.4), "{off:?}");
+    }
+
+    #[test]
+    fn law_by_name_knows_paper_as_three_laws_and_nothing_else() {
+        assert_eq!(law_by_name("rrnn-smc"), Some(Law::RrnnSmc));
+        assert_eq!(law_by_name("rnn"), Some(Law::Rnn));
+        assert_eq!(law_by_name("smc-pid"), Some(Law::SmcPid));
+        for other in ["", "pid", "rbf-pid", "RNN", "rrnn_smc"] {
+            assert_eq!(law_by_name(other), None, "{other:?}");
+        }
+    }
+
+    #[test]
+    fn each_axis_takes_its_own_drive_chain_and_the_limit_bounds_both_signs() {
+        // Every field different between the axes, so that reading the other
+        // axis' value shows.
+        let mut s = scenario("xy-circle", &[]);
+        (s.plant.x.current_limit_a, s.plant.x.dac_bits) = (3.0, 10);
+        (s.plant.x.current_offset_a, s.plant.x.current_deadband_a) = (0.01, 0.02);
+        (s.plant.y.current_limit_a, s.plant.y.dac_bits) = (2.5, 14);
+        (s.plant.y.current_offset_a, s.plant.y.current_deadband_a) = (-0.03, 0.05);
+        let (x, y) = (DriveChain::of(&s, 0), DriveChain::of(&s, 1));
+        assert_eq!(
+            x,
+            DriveChain {
+                limit_a: 3.0,
+                dac_step_a: s.plant.x.dac_step_a(),
+                dac_bits: 10,
+                offset_a: 0.01,
+                deadband_a: 0.02
+            }
+        );
+        assert_eq!(
+            y,
+            DriveChain {
+                limit_a: 2.5,
+                dac_step_a: s.plant.y.dac_step_a(),
+                dac_bits: 14,
+                offset_a: -0.03,
+                deadband_a: 0.05
+            }
+        );
+        assert!(x.dac_step_a != y.dac_step_a);
+        for c in [x, y] {
+            assert_eq!(c.drive(100.0), c.limit_a);
+            assert_eq!(c.drive(-100.0), -c.limit_a);
+        }
+    }
+
+    #[test]
+    fn the_rigs_clock_is_k_times_t_and_it_returns_each_command_clamped_to_its_own_drives_limit() {
+        let mut s = scenario("xy-circle", &[]);
+        (s.plant.x.current_limit_a, s.plant.y.current_limit_a) = (3.0, 2.5);
+        let mut rig = XyRig::new(&s);
+        let dt = s.sim.dt_s;
+        assert_eq!((rig.sample(), rig.t_s()), (0, 0.0));
+        for (k, (cmd, want)) in [
+            ([10.0, -10.0], [3.0, -2.5]),
+            ([0.3, -0.2], [0.3, -0.2]),
+            ([-10.0, 10.0], [-3.0, 2.5]),
+            ([-0.7, 0.4], [-0.7, 0.4]),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            assert_eq!(rig.actuate(cmd), want, "sample {k}");
+            assert!(rig.take_fault().is_none());
+            assert_eq!(rig.sample(), k + 1);
+            assert_eq!(rig.t_s(), (k + 1) as f64 * dt);
+        }
+    }
+
+    #[test]
+    fn a_non_finite_x_encoder_is_a_fault_from_the_configured_time_on_and_not_before() {
+        // Between samples 10 and 11 (T = 1 ms): the first faulty reading is
+        // sample 11's, on x only.
+        let mut s = scenario("xy-circle", &[]);
+        s.faults.sensor_nan_at_s = Some(10.5 * s.sim.dt_s);
+        let mut rig = XyRig::new(&s);
+        let steady = rig.steady_current_a();
+        for k in 0..=10 {
+            let enc = rig.measure().unwrap_or_else(|f| panic!("sample {k}: {f:?}"));
+            assert!(enc.iter().all(|v| v.is_finite()));
+            rig.actuate(steady);
+        }
+        let f = rig.measure().unwrap_err();
+        assert_eq!(f.reason, "non-finite measurement on x");
+        assert_eq!((f.sample, f.t_s), (11, 11.0 * s.sim.dt_s));
+    }
+
+    #[test]
+    fn a_drive_held_at_its_limit_longer_than_allowed_faults_at_that_sample_and_one_just_below_never_does() {
+        // Held from t = 0: "longer than" 4.5 ms is first true at t_5 = 5 ms,
+        // reported at that sample (before the table is integrated over it).
+        for axis in 0..2 {
+            let mut s = scenario("xy-circle", &[]);
+            s.faults.max_saturation_s = 4.5 * s.sim.dt_s;
+            let mut rig = XyRig::new(&s);
+            let steady = rig.steady_current_a();
+            let limit = rig.drive_chain(axis).limit_a;
+            let mut fault = None;
+            for k in 0..20 {
+                // At the limit, alternating in sign (|U| = U_max counts).
+                let mut u = steady;
+                u[axis] = if k % 2 == 0 { 10.0 } else { -10.0 };
+                rig.actuate(u);
+                if let Some(f) = rig.take_fault() {
+                    fault = Some((k, f));
+                    break;
+                }
+            }
+            let (k, f) = fault.expect("held at the limit for 20 ms");
+            assert_eq!(k, 5, "axis {axis}");
+            assert_eq!(f.reason, format!("{} actuator saturated for longer than {} s", AXES[axis], 4.5 * s.sim.dt_s));
+            assert_eq!((f.sample, f.t_s), (5, 5.0 * s.sim.dt_s));
+            // One ppm below the limit, for as long: never saturated.
+            let mut rig = XyRig::new(&s);
+            for k in 0..20 {
+                let mut u = steady;
+                u[axis] = if k % 2 == 0 { 1.0 - 1e-6 } else { -(1.0 - 1e-6) } * limit;
+                rig.actuate(u);
+                assert!(rig.take_fault().is_none(), "axis {axis}, sample {k}");
+            }
+        }
+    }
+
+    /// The table 20 µm inside one end of one axis' travel, pushed at the
+    /// drive's limit towards it: the rig (after the sample that reached the
+    /// end), the fault, the samples before it.
+    fn push_to_travel_end(axis: usize, far: bool, is_fault: bool) -> (XyRig, Option<Fault>, usize) {
+        const MARGIN_MM: f64 = 0.02;
+        let mut s = scenario("xy-circle", &[]);
+        s.faults.travel_end_is_fault = is_fault;
+        let XyReference::Circle(c) = &mut s.reference else { unreachable!() };
+        // The circle starts at (c_x, c_y + R).
+        let start = [c.centre_mm[0], c.centre_mm[1] + c.radius_mm];
+        match (axis, far) {
+            (0, true) => s.plant.x.travel_mm = start[0] + MARGIN_MM,
+            (1, true) => s.plant.y.travel_mm = start[1] + MARGIN_MM,
+            (0, false) => c.centre_mm[0] = MARGIN_MM,
+            _ => c.centre_mm[1] = MARGIN_MM - c.radius_mm,
+        }
+        let mut rig = XyRig::new(&s);
+        let mut u = rig.steady_current_a();
+        u[axis] = if far { 10.0 } else { -10.0 };
+        for k in 0..200 {
+            rig.actuate(u);
+            if let Some(f) = rig.take_fault() {
+                return (rig, Some(f), k);
+            }
+        }
+        (rig, None, 200)
+    }
+
+    #[test]
+    fn an_axis_at_either_end_of_its_travel_is_a_fault_naming_it_and_its_position_after_that_sample() {
+        for (axis, name) in AXES.iter().enumerate() {
+            for far in [false, true] {
+                let (rig, f, before) = push_to_travel_end(axis, far, true);
+                let f = f.unwrap_or_else(|| panic!("axis {axis} far {far}: no fault in 200 samples"));
+                assert!(before >= 1, "axis {axis} far {far}: the table starts inside its travel");
+                // Found at the end of the sample: t_{k+1}, index k + 1.
+                assert_eq!((f.sample, f.t_s), (rig.sample(), rig.t_s()), "axis {axis} far {far}");
+                let th = rig.table_angle(axis);
+                let end = rig.travel_end_rad[axis];
+                assert!(if far { th >= end } else { th <= 0.0 }, "axis {axis} far {far}: {th} of {end}");
+                let prefix = format!("{name} axis at its travel end (d = ");
+                let d: f64 = f
+                    .reason
+                    .strip_prefix(&prefix)
+                    .and_then(|r| r.strip_suffix(" mm)"))
+                    .unwrap_or_else(|| panic!("{}", f.reason))
+                    .parse()
+                    .unwrap();
+                // Printed to 1 µm.
+                let d_mm = th / rig.rad_per_m()[axis] * 1e3;
+                assert!((d - d_mm).abs() <= 0.5e-3 + 1e-9, "{}: {d_mm} mm", f.reason);
+                // Without the option the stop holds the table and the run goes on.
+                let (rig, f, n) = push_to_travel_end(axis, far, false);
+                assert!(f.is_none() && n == 200, "{f:?}");
+                let th = rig.table_angle(axis);
+                assert!(th >= -1e-9 && th <= rig.travel_end_rad[axis] + 1e-9, "axis {axis} far {far}: {th}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_controller_side_gives_each_controller_its_axis_reference_in_motor_radians() {
+        // With the model feedforward on, the controller uses all three of
+        // the reference's angle, rate and acceleration (eq. 19); a twin fed
+        // the contour scaled in the test must command the same bits.
+        for law in [Law::RrnnSmc, Law::Rnn, Law::SmcPid] {
+            let mut s = scenario("xy-circle", &[]);
+            s.controller.model_feedforward = true;
+            let mut control = XyControl::new(&s, law);
+            let rig = XyRig::new(&s);
+            let (rad, steady) = (rig.rad_per_m(), rig.steady_current_a());
+            let mut twins = [0, 1].map(|a| RrnnSmc::<f64, HIDDEN>::new(s.axis_controller(a, law)));
+            for (t, i) in twins.iter_mut().zip(steady) {
+                t.preload_command(i);
+            }
+            let contour = s.reference.contour();
+            let dt = s.sim.dt_s;
+            for k in 0..30 {
+                let t = k as f64 * dt;
+                let r = contour.at(t);
+                // The table a few counts off the contour, differently per axis.
+                let enc = [r.pos[0] * rad[0] + 3e-3, r.pos[1] * rad[1] - 2e-3];
+                let c = control.update(t, k, enc).unwrap();
+                assert_eq!(c.reference, r);
+                for a in 0..2 {
+                    let reference = AxisReference {
+                        angle_rad: r.pos[a] * rad[a],
+                        rate_rad_s: r.vel[a] * rad[a],
+                        accel_rad_s2: r.acc[a] * rad[a],
+                    };
+                    let (u, d) = twins[a].update(&reference, &AxisMeasurement { angle_rad: enc[a], rate_rad_s: None });
+                    let u_max = s.axis_controller(a, law).u_max_a;
+                    assert!(u.abs() < u_max, "{law:?} k = {k} axis {a}: the twin's command {u} is clamped");
+                    assert_eq!((c.u_a[a], c.diagnostics[a]), (u, *d), "{law:?} k = {k} axis {a}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn simulate_writes_one_row_per_sample_in_the_named_columns_and_reports_a_fault_of_the_last_sample() {
+        // 30 ms of the circle (the contour cut to end with the run).
+        let turns = (0.03 * 0.5 / (2.0 * std::f64::consts::PI)).to_string();
+        let s = scenario("xy-circle", &[("sim.duration_s", "0.03"), ("reference.circle.turns", &turns)]);
+        let n = (0.03 / s.sim.dt_s).round() as usize;
+        let trace = simulate(&s, Law::RrnnSmc);
+        assert_eq!(trace.status, crate::trace::Status::Ok);
+        assert_eq!(trace.len(), n);
+        let names: Vec<&str> = trace.signals.iter().map(|g| g.name.as_str()).collect();
+        let want: Vec<&str> = std::iter::once("t").chain(COLUMNS.iter().map(|c| c.0)).collect();
+        assert_eq!(names, want);
+        let units: Vec<&str> = trace.signals[1..].iter().map(|g| g.unit.as_str()).collect();
+        assert_eq!(units, COLUMNS.iter().map(|c| c.1).collect::<Vec<_>>());
+        let contour = s.reference.contour();
+        let (xr, yr) = (trace.get("x_ref").unwrap(), trace.get("y_ref").unwrap());
+        for (k, &t) in trace.time().iter().enumerate() {
+            assert_eq!(t, k as f64 * s.sim.dt_s, "row {k}");
+            let r = contour.at(t);
+            assert_eq!((xr[k], yr[k]), (r.pos[0] * 1e6, r.pos[1] * 1e6), "row {k}");
+        }
+        // A travel end crossed in some sample m − 1 of a longer run is
+        // reported at sample m; a run of exactly m samples finds it after
+        // its last row, and must report it all the same.
+        let mut long = s.clone();
+        let rig = XyRig::new(&s);
+        long.plant.x.travel_mm = rig.table_angle(0) / rig.rad_per_m()[0] * 1e3 + 0.05;
+        let crate::trace::Status::Fault { sample: m, .. } = simulate(&long, Law::RrnnSmc).status else {
+            panic!("the table crosses 50 µm beyond its start at 10 mm/s within 30 ms");
+        };
+        assert!((2..n).contains(&m), "{m}");
+        let mut short = long.clone();
+        short.sim.duration_s = m as f64 * s.sim.dt_s;
+        let t = simulate(&short, Law::RrnnSmc);
+        assert_eq!(t.len(), m);
+        match t.status {
+            crate::trace::Status::Fault { sample, reason, .. } => {
+                assert_eq!(sample, m);
+                assert!(reason.starts_with("x axis at its travel end"), "{reason}");
+            }
+            st => panic!("the last sample's fault is lost: {st:?}"),
+        }
     }
 }
