@@ -238,8 +238,15 @@ fn the_first_cycle_of_a_three_cycle_window_is_the_one_cycle_run() {
     assert!(!o.contains_key("cycle_mean_um@4"));
 }
 
-/// gain_drift: zero for the fixed-gain PID at every held level, finite and
-/// non-negative for the RBF-PID; absent for a lost level.
+/// gain_drift on a real run: zero for the fixed-gain PID at every held
+/// level; strictly positive for the RBF-PID, whose law ΔK_X = η_X e J x_X
+/// moves every gain at every sample where e J x_X ≠ 0 (the sensor noise
+/// keeps e off zero, η_X > 0): a drift of 0 would be a law that does not
+/// run, a gain column that is not the tuned gain, or an empty window; absent
+/// for a lost level. Its size is the paper's claim B6 (< 5 %), which the
+/// ledger judges over the priors' draws: it is not a property of the code,
+/// so the run asserts only what the law implies; the definition itself is
+/// pinned on a synthetic trace (the next test).
 #[test]
 fn gain_drift_is_zero_for_fixed_gains_and_absent_for_lost_levels() {
     let ov: Vec<(String, String)> = crate::batch::quick_overrides("maglev-positioning");
@@ -251,10 +258,127 @@ fn gain_drift_is_zero_for_fixed_gains_and_absent_for_lost_levels() {
             let key = format!("gain_drift@{}mm", l["gap_mm"].as_f64().unwrap());
             match (l["status"].as_str().unwrap(), o[&key]) {
                 ("ok", Some(d)) if c == "pid" => assert_eq!(d, 0.0, "{key}"),
-                ("ok", Some(d)) => assert!(d.is_finite() && d >= 0.0, "{key}: {d}"),
+                ("ok", Some(d)) => assert!(d.is_finite() && d > 0.0, "{key}: {d}"),
                 ("failed", None) => {}
                 (st, v) => panic!("{c} {key}: status {st}, drift {v:?}"),
             }
         }
     }
+}
+
+/// gain_drift@N on a synthetic trace, against its definition
+/// (claims/paper-b.toml, `claims::observe`): the largest over k_p, k_i, k_d
+/// of (max − min) over the last `metrics.settle_window_s` of level N's hold,
+/// divided by the gain's value at t = 0; absent when the level was lost.
+/// The window of hold i is the samples with end_i − w ≤ t_k < end_i,
+/// end_i = initial_hold + (i + 1)(ramp + hold) (the sample at end_i is the
+/// next ramp's first); a spike one sample outside either edge would move
+/// the values below by far more than `DRIFT_TOLERANCE`.
+#[test]
+fn gain_drift_is_the_largest_range_of_a_gain_over_the_settled_window_relative_to_its_initial_value() {
+    use crate::overrides::get_number;
+    /// The rounding of a difference of gains of order 1.
+    const DRIFT_TOLERANCE: f64 = 1e-12;
+    let s = crate::load("maglev-positioning", &[]).unwrap();
+    let table = s.resolved_table();
+    let n = |k: &str| get_number(&table, k).unwrap();
+    let (t0, ramp, hold) = (
+        n("reference.positioning.initial_hold_s"),
+        n("reference.positioning.ramp_s"),
+        n("reference.positioning.hold_s"),
+    );
+    let (w, dt) = (n("metrics.settle_window_s"), n("sim.dt_s"));
+    let levels = [7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0];
+    let listed: Vec<f64> = table["reference"]["positioning"]["levels_mm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
+    assert_eq!(listed, levels);
+    assert!(w > 10.0 * dt && hold > w + 10.0 * dt, "the window and the gaps around it span samples");
+    let end = |i: usize| t0 + (i + 1) as f64 * (ramp + hold);
+    let first = |i: usize| ((end(i) - w) / dt).round() as usize;
+    let last = |i: usize| (end(i) / dt).round() as usize - 1;
+    let len = last(levels.len() - 1) + 10;
+    // K(0): the values at t = 0, by which each range is divided.
+    let k0 = [2.0, 5.0, 0.1];
+    let mut g: Vec<Vec<f64>> = k0.iter().map(|&k| vec![k; len]).collect();
+    let (p, i, d) = (0, 1, 2);
+    // 7 mm, the edges: k_p 10 % up on the window's first sample and 10 %
+    // down on its last (range 0.2 K_p(0)); k_i 100 % up one sample outside
+    // each edge (range 1 if either were inside).
+    g[p][first(0)] = 2.2;
+    g[p][last(0)] = 1.8;
+    g[i][first(0) - 1] = 10.0;
+    g[i][last(0) + 1] = 10.0;
+    // 6 mm, relative to K(0), not to the window's values: k_d at 0.2 over
+    // the hold and 0.25 on the window's last sample: 0.05 / 0.1 = 0.5 (0.25
+    // relative to the window's first value).
+    for v in &mut g[d][last(0) + 1..=last(1)] {
+        *v = 0.2;
+    }
+    g[d][last(1)] = 0.25;
+    // 5 mm, the largest of the three, a fall as much as a rise: k_p +10 %,
+    // k_i −30 %, k_d +20 % on three middle samples: 0.3.
+    let mid = (first(2) + last(2)) / 2;
+    g[p][mid] = 2.2;
+    g[i][mid + 1] = 3.5;
+    g[d][mid + 2] = 0.12;
+    // 4 mm lost and 2 mm not reported, though their gains move: absent.
+    g[p][(first(3) + last(3)) / 2] = 3.0;
+    g[p][(first(5) + last(5)) / 2] = 3.0;
+    // 3 mm: held and still: exactly 0.
+    // 1 mm: a large move during the ramp before the window is not counted,
+    // a 1 % move inside is.
+    g[i][first(6) - 100] = 50.0;
+    g[p][last(6) - 3] = 2.02;
+    let mut trace = crate::trace::Trace::new(&[("kp", ""), ("ki", ""), ("kd", "")]);
+    for (k, ((kp, ki), kd)) in g[p].iter().zip(&g[i]).zip(&g[d]).enumerate() {
+        trace.push(k as f64 * dt, &[*kp, *ki, *kd]);
+    }
+    let status = |l: f64| if l == 4.0 { "failed" } else { "ok" };
+    let reported: Vec<serde_json::Value> = levels
+        .iter()
+        .filter(|&&l| l != 2.0)
+        .map(|&l| serde_json::json!({ "gap_mm": l, "status": status(l) }))
+        .collect();
+    let metrics = serde_json::json!({ "levels": reported });
+    let o = super::observe::observe(&s, &trace, &metrics);
+    for (level, want) in [
+        (7.0, Some(0.2)),
+        (6.0, Some(0.5)),
+        (5.0, Some(0.3)),
+        (4.0, None),
+        (3.0, Some(0.0)),
+        (2.0, None),
+        (1.0, Some(0.01)),
+    ] {
+        let key = format!("gain_drift@{level}mm");
+        let got = o[&key];
+        match (got, want) {
+            (Some(g), Some(w)) => assert!((g - w).abs() < DRIFT_TOLERANCE, "{key}: {g} vs {w}"),
+            (None, None) => {}
+            _ => panic!("{key}: {got:?} vs {want:?}"),
+        }
+    }
+    assert_eq!(o["gain_drift@3mm"], Some(0.0));
+    // A gain that starts at 0 has no relative change: it is not counted (0,
+    // not ∞), the others still are.
+    let mut trace = crate::trace::Trace::new(&[("kp", ""), ("ki", ""), ("kd", "")]);
+    for k in 0..len {
+        let kp = if k == first(0) { 2.2 } else { 2.0 };
+        let kd = if k == last(0) { 0.3 } else { 0.0 };
+        trace.push(k as f64 * dt, &[kp, 5.0, kd]);
+    }
+    let o = super::observe::observe(&s, &trace, &metrics);
+    let got = o["gain_drift@7mm"].unwrap();
+    assert!((got - 0.1).abs() < DRIFT_TOLERANCE, "{got}");
+    // A trace without the three gains (a controller that has none): absent.
+    let mut two = crate::trace::Trace::new(&[("kp", ""), ("ki", "")]);
+    for k in 0..len {
+        two.push(k as f64 * dt, &[2.0, 5.0]);
+    }
+    let o = super::observe::observe(&s, &two, &metrics);
+    assert_eq!(o["gain_drift@7mm"], None);
 }
