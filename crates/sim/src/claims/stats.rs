@@ -456,4 +456,177 @@ mod tests {
         assert_eq!(b.len(), 2);
         assert_eq!((b[0].verdict, b[1].verdict), (Verdict::Fails, Verdict::Holds));
     }
+
+    #[test]
+    fn verdicts_and_tests_read_as_their_names() {
+        let names = [Verdict::Holds, Verdict::Fails, Verdict::Depends].map(Verdict::as_str);
+        assert_eq!(names, ["holds", "fails", "depends"]);
+        assert_eq!(Test::Greater(1.0).describe(), "> 1");
+        assert_eq!(Test::Less(0.05).describe(), "< 0.05");
+        assert_eq!(Test::Between(0.5, 2.0).describe(), "in [0.5, 2]");
+    }
+
+    #[test]
+    fn a_quantile_interpolates_between_its_neighbours_and_takes_an_infinite_one_unless_its_weight_is_zero() {
+        // Type 7: h = (n − 1) q, between sorted[⌊h⌋] and sorted[⌈h⌉] with
+        // weight h − ⌊h⌋ on the upper one.
+        let v = [-3.0, 1.0, 2.0, 10.0, 11.0];
+        for (q, want) in [(0.0, -3.0), (0.1, -1.4), (0.25, 1.0), (0.3, 1.2), (0.6, 5.2), (0.95, 10.8), (1.0, 11.0)] {
+            assert!((quantile(&v, q) - want).abs() < 1e-12, "q = {q}: {} vs {want}", quantile(&v, q));
+        }
+        // Towards −∞ or +∞ with a non-zero weight: that infinity, either side.
+        let lo = [f64::NEG_INFINITY, 1.0, 2.0];
+        assert_eq!(quantile(&lo, 0.0), f64::NEG_INFINITY);
+        assert_eq!(quantile(&lo, 0.25), f64::NEG_INFINITY);
+        assert_eq!(quantile(&lo, 0.5), 1.0);
+        assert!((quantile(&lo, 0.75) - 1.5).abs() < 1e-12);
+        let hi = [1.0, 2.0, f64::INFINITY];
+        assert!((quantile(&hi, 0.25) - 1.5).abs() < 1e-12);
+        assert_eq!(quantile(&hi, 0.5), 2.0);
+        assert_eq!(quantile(&hi, 0.75), f64::INFINITY);
+        // Between two equal infinities, that infinity; a single value is itself.
+        assert_eq!(quantile(&[f64::INFINITY, f64::INFINITY], 0.5), f64::INFINITY);
+        assert_eq!(quantile(&[f64::NEG_INFINITY, f64::NEG_INFINITY], 0.5), f64::NEG_INFINITY);
+        assert_eq!(quantile(&[4.0], 0.3), 4.0);
+        // Between two equal values, that value to the bit (−0 stays −0;
+        // an interpolation −0 + w·0 would give +0).
+        assert!(quantile(&[-0.0, -0.0, 1.0], 0.25).is_sign_negative());
+        // The interval skips NaN draws (and counts only the others).
+        let iv = interval(&[3.0, f64::NAN, 1.0, 2.0, f64::NAN]).unwrap();
+        assert_eq!((iv.median, iv.n), (2.0, 3));
+        assert!((iv.p05 - 1.1).abs() < 1e-12 && (iv.p95 - 2.9).abs() < 1e-12, "{iv:?}");
+    }
+
+    #[test]
+    fn ranks_are_one_based_averages_over_every_run_of_ties_in_any_order() {
+        assert_eq!(ranks(&[]), Vec::<f64>::new());
+        assert_eq!(ranks(&[7.0]), vec![1.0]);
+        assert_eq!(ranks(&[5.0, 5.0, 5.0]), vec![2.0; 3]);
+        // Runs of ties at the start, in the middle and at the end.
+        let v = [2.0, 9.0, 2.0, 4.0, 9.0, 4.0, 4.0, 0.0, 9.0];
+        // sorted: 0 | 2 2 | 4 4 4 | 9 9 9 → ranks 1 | 2.5 | 5 | 8
+        assert_eq!(ranks(&v), vec![2.5, 8.0, 2.5, 5.0, 8.0, 5.0, 5.0, 1.0, 8.0]);
+        // The ranks sum to n(n + 1)/2 whatever the ties.
+        let s: f64 = ranks(&v).iter().sum();
+        assert_eq!(s, 45.0);
+        assert_eq!(ranks(&[3.0, 1.0, 2.0, f64::NEG_INFINITY]), vec![4.0, 2.0, 3.0, 1.0]);
+    }
+
+    #[test]
+    fn a_column_is_dropped_as_dependent_exactly_when_its_own_part_is_below_1e_10_of_its_norm() {
+        // c = S x + ε w⊥ with w⊥ orthogonal to 1 and x: its part outside
+        // span{1, x} is ε|w⊥|, relative to |c| ≈ S|x|. Kept, c removes w⊥
+        // from y = w⊥; dropped, y keeps it.
+        let n = 40;
+        let x: Vec<f64> = (0..n).map(|i| i as f64).collect();
+        let w: Vec<f64> = (0..n).map(|i| (i as f64 * 1.3).sin()).collect();
+        let w = residualize(&w, &[&x]);
+        let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let s = 1e6;
+        let base = s * norm(&x);
+        for (rel, kept) in [(0.5e-10, false), (4e-10, true)] {
+            let eps = rel * base / norm(&w);
+            let c: Vec<f64> = x.iter().zip(&w).map(|(a, b)| s * a + eps * b).collect();
+            let r = residualize(&w, &[&x, &c]);
+            let left = norm(&r) / norm(&w);
+            if kept {
+                assert!(left < 1e-4, "relative part {rel}: kept, {left}");
+            } else {
+                assert!((left - 1.0).abs() < 1e-9, "relative part {rel}: dropped, {left}");
+            }
+        }
+        // The intercept alone: y minus its mean.
+        let y = [1.0, 4.0, -2.0, 9.0];
+        let r = residualize(&y, &[]);
+        for (a, b) in r.iter().zip([-2.0, 1.0, -5.0, 6.0]) {
+            assert!((a - b).abs() < 1e-12, "{r:?}");
+        }
+        // A column orthogonal to y and the intercept removes nothing; a
+        // column equal to y removes everything.
+        let z = [1.0, -1.0, -1.0, 1.0];
+        let y2 = [1.0, 1.0, -1.0, -1.0];
+        assert!(residualize(&y2, &[&z]).iter().zip(y2).all(|(a, b)| (a - b).abs() < 1e-12));
+        assert!(residualize(&y2, &[&y2]).iter().all(|a| a.abs() < 1e-12));
+    }
+
+    #[test]
+    fn pearson_is_the_normalized_covariance_and_none_without_spread() {
+        // Deviations (−1.5, −0.5, 0.5, 1.5)·s and (−0.5, −1.5, 1.5, 0.5)·s':
+        // Σab = 3 s s', Σa² = Σb²/s'² · s² = 5 s²: r = 0.6 whatever the
+        // offsets and scales (small here, well below n = 4).
+        let a = [10.01, 10.02, 10.03, 10.04];
+        let b = [-7.0 - 0.5e-2, -7.0 - 1.5e-2, -7.0 + 1.5e-2, -7.0 + 0.5e-2];
+        let r = pearson(&a, &b).unwrap();
+        assert!((r - 0.6).abs() < 1e-9, "{r}");
+        let neg: Vec<f64> = b.iter().map(|v| -3.0 * v).collect();
+        assert!((pearson(&a, &neg).unwrap() + 0.6).abs() < 1e-9);
+        assert!((pearson(&b, &a).unwrap() - 0.6).abs() < 1e-9);
+        // Perfectly linear: ±1.
+        let lin: Vec<f64> = a.iter().map(|v| 2.0 * v - 1.0).collect();
+        assert!((pearson(&a, &lin).unwrap() - 1.0).abs() < 1e-12);
+        // No spread: a constant, or a spread of one ulp (rounding, not data).
+        assert_eq!(pearson(&[2.0; 4], &a), None);
+        assert_eq!(pearson(&a, &[2.0; 4]), None);
+        let ulp = [1.0, 1.0 + f64::EPSILON, 1.0, 1.0 + f64::EPSILON];
+        assert_eq!(pearson(&ulp, &[1.0, 2.0, 3.0, 4.0]), None);
+        // Overflowing sums: no correlation rather than NaN.
+        assert_eq!(pearson(&[1e200, -1e200, 2e200], &[1.0, 2.0, 3.0]), None);
+    }
+
+    #[test]
+    fn bins_split_the_draws_into_equal_counts_by_the_unknown_skipping_nan_statistics() {
+        let fails = Test::Greater(100.0);
+        // 16 draws of distinct u: 16 / 8 = 2 bins of 8; 15 draws: fewer than
+        // two bins of 8, none.
+        let u: Vec<f64> = (0..16).map(|i| (15 - i) as f64).collect();
+        let s: Vec<f64> = u.iter().map(|x| x * 10.0).collect();
+        let b = bins(&u, &s, &fails);
+        assert_eq!(b.len(), 2, "{b:?}");
+        assert_eq!((b[0].lo, b[0].hi, b[0].interval.n), (0.0, 7.0, 8));
+        assert_eq!((b[1].lo, b[1].hi, b[1].interval.n), (8.0, 15.0, 8));
+        assert_eq!((b[0].interval.median, b[1].interval.median), (35.0, 115.0));
+        assert_eq!((b[0].verdict, b[1].verdict), (Verdict::Fails, Verdict::Depends));
+        assert!(bins(&u[..15], &s[..15], &fails).is_empty());
+        // 23 draws, 2 bins: 11 and 12 (the edges at ⌊b·n/nb⌋).
+        let u: Vec<f64> = (0..23).map(f64::from).collect();
+        let b = bins(&u, &u, &fails);
+        assert_eq!(
+            b.iter().map(|x| (x.lo, x.hi, x.interval.n)).collect::<Vec<_>>(),
+            [(0.0, 10.0, 11), (11.0, 22.0, 12)]
+        );
+        // 41 draws: 5 bins (at most), 8 or 9 each, every draw in one.
+        let u: Vec<f64> = (0..41).map(f64::from).collect();
+        let b = bins(&u, &u, &fails);
+        let counts: Vec<usize> = b.iter().map(|x| x.interval.n).collect();
+        assert_eq!(counts, [8, 8, 8, 8, 9]);
+        for w in b.windows(2) {
+            assert_eq!(w[1].lo, w[0].hi + 1.0);
+        }
+        // A NaN statistic drops its draw: its u is neither a bin's nor a value.
+        let u = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 1.0, 2.0];
+        let s = [1.0, 2.0, 3.0, 4.0, 5.0, f64::NAN, 1.0, 2.0];
+        let b = bins(&u, &s, &fails);
+        // Five values left (6 is gone): one bin per value.
+        assert_eq!(
+            b.iter().map(|x| (x.lo, x.interval.n)).collect::<Vec<_>>(),
+            [(1.0, 2), (2.0, 2), (3.0, 1), (4.0, 1), (5.0, 1)]
+        );
+        // Six distinct values and too few draws for two bins of 8: none.
+        let u = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 1.0, 2.0];
+        assert!(bins(&u, &u, &fails).is_empty());
+    }
+
+    #[test]
+    fn ranges_join_only_consecutive_bins_of_the_verdict() {
+        let iv = Interval { median: 0.0, p05: 0.0, p95: 0.0, n: 1 };
+        let bin = |lo: f64, verdict| Bin { lo, hi: lo + 0.5, interval: iv, verdict };
+        let (h, f, d) = (Verdict::Holds, Verdict::Fails, Verdict::Depends);
+        let b =
+            [bin(0.0, h), bin(1.0, h), bin(2.0, d), bin(3.0, h), bin(4.0, f), bin(5.0, h), bin(6.0, h), bin(7.0, h)];
+        assert_eq!(ranges(&b, h), vec![(0.0, 1.5), (3.0, 3.5), (5.0, 7.5)]);
+        assert_eq!(ranges(&b, f), vec![(4.0, 4.5)]);
+        assert_eq!(ranges(&b, d), vec![(2.0, 2.5)]);
+        assert_eq!(ranges(&b[..2], f), vec![]);
+        assert_eq!(ranges(&[], h), vec![]);
+    }
 }
