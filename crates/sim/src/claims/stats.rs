@@ -549,6 +549,10 @@ mod tests {
         assert!(residualize(&y2, &[&y2]).iter().all(|a| a.abs() < 1e-12));
     }
 
+    /// Pearson's r of offset data against the same data without the offset:
+    /// the rounding of a few sums of four terms.
+    const OFFSET_TOLERANCE: f64 = 1e-12;
+
     #[test]
     fn pearson_is_the_normalized_covariance_and_none_without_spread() {
         // Deviations (−1.5, −0.5, 0.5, 1.5)·s and (−0.5, −1.5, 1.5, 0.5)·s':
@@ -569,6 +573,20 @@ mod tests {
         assert_eq!(pearson(&a, &[2.0; 4]), None);
         let ulp = [1.0, 1.0 + f64::EPSILON, 1.0, 1.0 + f64::EPSILON];
         assert_eq!(pearson(&ulp, &[1.0, 2.0, 3.0, 4.0]), None);
+        // Far from zero: the deviations are taken before they are multiplied
+        // (two passes), so an offset of 10⁶ or 10⁸ on data spread over 0.3
+        // changes r by rounding only; the one-pass Σ(y + m)(y − m) = Σy² − n m²
+        // loses 6e-10 at 10⁶ and goes negative at 10⁸.
+        let (a, centred) = ([0.1, 0.2, 0.3, 0.4], [-0.05, -0.15, 0.15, 0.05]);
+        for offset in [1e6, 1e8] {
+            let far: Vec<f64> = centred.iter().map(|v| offset + v).collect();
+            // Exact (Sterbenz): the stored values' own deviations.
+            let back: Vec<f64> = far.iter().map(|v| v - offset).collect();
+            let (r_far, r) = (pearson(&a, &far).unwrap(), pearson(&a, &back).unwrap());
+            assert!((r_far - r).abs() < OFFSET_TOLERANCE, "offset {offset}: {r_far} vs {r}");
+            let (r_far, r) = (pearson(&far, &a).unwrap(), pearson(&back, &a).unwrap());
+            assert!((r_far - r).abs() < OFFSET_TOLERANCE, "offset {offset}: {r_far} vs {r}");
+        }
         // Overflowing sums: no correlation rather than NaN.
         assert_eq!(pearson(&[1e200, -1e200, 2e200], &[1.0, 2.0, 3.0]), None);
     }
