@@ -329,8 +329,8 @@ fn gain_drift_is_the_largest_range_of_a_gain_over_the_settled_window_relative_to
     g[p][(first(3) + last(3)) / 2] = 3.0;
     g[p][(first(5) + last(5)) / 2] = 3.0;
     // 3 mm: held and still: exactly 0.
-    // 1 mm: a large move during the ramp before the window is not counted,
-    // a 1 % move inside is.
+    // 1 mm: a large move early in the hold (0.1 s before the window) is not
+    // counted, a 1 % move inside is.
     g[i][first(6) - 100] = 50.0;
     g[p][last(6) - 3] = 2.02;
     let mut trace = crate::trace::Trace::new(&[("kp", ""), ("ki", ""), ("kd", "")]);
