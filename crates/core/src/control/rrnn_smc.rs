@@ -433,13 +433,7 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
                 }),
                 theta_prev: pass.theta,
             };
-            let finite = |v: &[R]| v.iter().fold(true, |ok, x| ok & x.is_finite());
-            let written_finite = finite(&next.weights)
-                & finite(next.widths.as_flattened())
-                & finite(next.centres.as_flattened())
-                & finite(&next.recurrence)
-                & finite(&next.theta_prev);
-            if !(scalars_finite && written_finite) {
+            if !(scalars_finite && next.is_finite()) {
                 self.rejected = self.rejected.saturating_add(1);
                 self.last.rejected = self.rejected;
                 return (self.last.u, &self.last);
@@ -1088,6 +1082,31 @@ mod tests {
             let m = AxisMeasurement { angle_rad: -f64::MAX, rate_rad_s: Some(0.0) };
             assert_eq!(c.update(&r, &m).1.rejected, 2, "{law:?}");
             assert_eq!(c.update(&good.0, &good.1).0, twin.update(&good.0, &good.1).0, "{law:?}");
+        }
+    }
+
+    #[test]
+    fn preloading_does_nothing_without_an_integral_gain_or_with_a_non_finite_command() {
+        // K_s λ² = 0 (K_s = 0): dividing by it would put ±∞ in ∫e and every
+        // later sample would be rejected; a non-finite u_a likewise. Either
+        // way the controller must act as if never preloaded.
+        let on_track = (AxisReference::default(), AxisMeasurement { angle_rad: 0.0, rate_rad_s: Some(0.0) });
+        for law in [Law::SmcPid, Law::Rnn, Law::RrnnSmc] {
+            let cases = [
+                (AxisControllerParams { ks: 0.0, ..params(law, false, 1e-3) }, 1.5),
+                (params(law, false, 1e-3), f64::NAN),
+                (params(law, false, 1e-3), f64::INFINITY),
+            ];
+            for (k, (p, u_a)) in cases.into_iter().enumerate() {
+                let mut preloaded = RrnnSmc::<f64, 10>::new(p);
+                let mut plain = RrnnSmc::<f64, 10>::new(p);
+                preloaded.preload_command(u_a);
+                for _ in 0..3 {
+                    let (u, d) = preloaded.update(&on_track.0, &on_track.1);
+                    assert_eq!(d.rejected, 0, "{law:?} case {k}");
+                    assert_eq!(u, plain.update(&on_track.0, &on_track.1).0, "{law:?} case {k}");
+                }
+            }
         }
     }
 

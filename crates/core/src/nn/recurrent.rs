@@ -123,13 +123,17 @@ impl<R: Real, const M: usize, const K: usize> RecurrentGaussian<R, M, K> {
         self.weights.iter().fold(R::ZERO, |a, w| a + w.sq())
     }
 
-    /// True when every parameter and the state are finite.
+    /// True when every parameter and the state are finite. Branch-free:
+    /// every value is read (the RRNN controller checks each candidate
+    /// step with it before committing the step).
+    #[inline]
     pub fn is_finite(&self) -> bool {
-        self.centres.iter().flatten().all(|v| v.is_finite())
-            && self.widths.iter().flatten().all(|v| v.is_finite())
-            && self.recurrence.iter().all(|v| v.is_finite())
-            && self.weights.iter().all(|v| v.is_finite())
-            && self.theta_prev.iter().all(|v| v.is_finite())
+        let all = |v: &[R]| v.iter().fold(true, |ok, x| ok & x.is_finite());
+        all(&self.weights)
+            & all(self.widths.as_flattened())
+            & all(self.centres.as_flattened())
+            & all(&self.recurrence)
+            & all(&self.theta_prev)
     }
 }
 
@@ -227,6 +231,20 @@ mod tests {
             let mut n = net();
             f(&mut n);
             assert!(!n.is_finite(), "case {k}");
+        }
+        // Two (or any number of) non-finite values in one array are as
+        // non-finite as one: every array, with a pair and with all of it.
+        let pairs: [fn(&mut RecurrentGaussian<f64, 2, 4>); 5] = [
+            |n| n.centres[1] = [f64::NAN, f64::INFINITY],
+            |n| n.widths[0] = [f64::INFINITY, f64::NAN],
+            |n| (n.recurrence[0], n.recurrence[3]) = (f64::NAN, f64::NAN),
+            |n| n.weights = [f64::NAN; 4],
+            |n| (n.theta_prev[0], n.theta_prev[2]) = (f64::INFINITY, f64::NEG_INFINITY),
+        ];
+        for (k, f) in pairs.iter().enumerate() {
+            let mut n = net();
+            f(&mut n);
+            assert!(!n.is_finite(), "pair case {k}");
         }
     }
 }
