@@ -138,11 +138,18 @@ pub trait SystemScenario: Debug + Send + Sync + 'static {
     fn eq_dyn(&self, other: &dyn SystemScenario) -> bool;
 }
 
-/// Implements the boilerplate of [`SystemScenario`] (`clone_box`, `as_any`,
-/// `eq_dyn`) for a `Clone + PartialEq` scenario type.
+/// Implements the boilerplate of [`SystemScenario`] (`body_toml`,
+/// `body_table`, `clone_box`, `as_any`, `eq_dyn`) for a `Clone + PartialEq +
+/// Serialize` scenario type.
 #[macro_export]
 macro_rules! scenario_boilerplate {
     () => {
+        fn body_toml(&self) -> Result<String, toml::ser::Error> {
+            toml::to_string(self)
+        }
+        fn body_table(&self) -> Result<toml::Table, toml::ser::Error> {
+            toml::Table::try_from(self)
+        }
         fn clone_box(&self) -> Box<dyn $crate::system::SystemScenario> {
             Box::new(self.clone())
         }

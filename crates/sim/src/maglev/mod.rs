@@ -73,12 +73,6 @@ impl SystemScenario for MaglevScenario {
     fn set_seed(&mut self, seed: u64) {
         self.sim.seed = seed;
     }
-    fn body_toml(&self) -> Result<String, toml::ser::Error> {
-        toml::to_string(self)
-    }
-    fn body_table(&self) -> Result<toml::Table, toml::ser::Error> {
-        toml::Table::try_from(self)
-    }
     fn validate(&self) -> Result<(), Invalid> {
         MaglevScenario::validate(self)
     }
