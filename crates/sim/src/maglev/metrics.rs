@@ -206,14 +206,16 @@ pub fn mechanism(trace: &Trace, s: &MaglevScenario, t0: f64, t1: f64) -> Option<
     let (r, yf, j, st, em) =
         (col("ref_gap")?, col("gap_filtered")?, col("jacobian")?, col("sensitivity_true")?, col("identifier_error")?);
     let (kp, ki, kd) = (col("kp")?, col("ki")?, col("kd")?);
-    let idx: Vec<usize> = indices(t, 0.5 * s.sim.dt_s, t0, t1).filter(|&k| k >= 2).collect();
-    let (first, last) = (*idx.first()?, *idx.last()?);
+    // From the third sample on: x_d needs e(k − 2).
+    let window = indices(t, 0.5 * s.sim.dt_s, t0, t1);
+    let idx = window.start.max(2)..window.end;
     if idx.len() < 3 {
         return None;
     }
+    let (first, last) = (idx.start, idx.end - 1);
     let n = idx.len() as f64;
     let e = |k: usize| r[k] - yf[k];
-    let mean = |f: &dyn Fn(usize) -> f64| idx.iter().map(|&k| f(k)).sum::<f64>() / n;
+    let mean = |f: &dyn Fn(usize) -> f64| idx.clone().map(f).sum::<f64>() / n;
     let jm = mean(&|k| j[k]);
     let sm = mean(&|k| st[k]);
     let ratio = |a: &[f64]| if a[first] != 0.0 { a[last] / a[first] } else { f64::NAN };
@@ -241,9 +243,8 @@ pub fn level_step(trace: &Trace, s: &MaglevScenario, t0: f64, t1: f64, from_mm: 
     }
     let (Some(r), Some(y)) = (trace.get("ref_gap"), trace.get("gap")) else { return StepMetrics::NONE };
     let t = trace.time();
-    let idx: Vec<usize> = indices(t, 0.5 * s.sim.dt_s, t0, t1).collect();
-    let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
-    step_metrics(&pick(t), &pick(y), &pick(r), t0, from_mm, to_mm, s.sim.dt_s)
+    let w = indices(t, 0.5 * s.sim.dt_s, t0, t1);
+    step_metrics(&t[w.clone()], &y[w.clone()], &r[w], t0, from_mm, to_mm, s.sim.dt_s)
 }
 
 /// A window's verdict as the fields of [`LevelMetric`] and
