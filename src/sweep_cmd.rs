@@ -155,40 +155,29 @@ pub fn run(a: SweepArgs) -> Result<u8, Failure> {
     let header = SamplesHeader { spec: spec.clone(), shard: shard_label.clone() };
     let log_path = a.out.join(SAMPLES_FILE);
     let header_line = serde_json::to_vec(&header).map_err(internal)?;
-    let (log, kept) = if a.resume {
-        let (kept, cut, has_header) = kept_samples(&log_path, &header, todo)?;
-        // What the interrupted run may have written besides its samples.
-        let results: Vec<&str> = crate::outdir::SWEEP.iter().copied().filter(|n| *n != SAMPLES_FILE).collect();
-        crate::outdir::clear(&a.out, &results)
-            .with_context(|| format!("cannot clear {}", a.out.display()))
-            .map_err(internal)?;
-        let log = RecordLog::reopen(&log_path, cut)
-            .and_then(|log| {
-                if !has_header {
-                    log.append(&header_line)?;
-                }
-                Ok(log)
-            })
-            .with_context(|| format!("cannot append to {}", log_path.display()))
-            .map_err(internal)?;
-        eprintln!("resuming: {} of {} samples kept from {}", kept.len(), todo.len(), log_path.display());
-        (log, kept)
-    } else {
-        crate::outdir::clear(&a.out, crate::outdir::SWEEP)
-            .with_context(|| format!("cannot clear {}", a.out.display()))
-            .map_err(internal)?;
-        std::fs::create_dir_all(&a.out)
-            .with_context(|| format!("cannot create {}", a.out.display()))
-            .map_err(internal)?;
-        let log = RecordLog::create(&log_path)
-            .and_then(|log| {
+    let (kept, cut, has_header) =
+        if a.resume { kept_samples(&log_path, &header, todo)? } else { (Vec::new(), 0, false) };
+    // Everything this command writes is cleared, except the samples a
+    // resumed sweep keeps.
+    let cleared: Vec<&str> =
+        crate::outdir::SWEEP.iter().copied().filter(|n| !(a.resume && *n == SAMPLES_FILE)).collect();
+    crate::outdir::clear(&a.out, &cleared)
+        .with_context(|| format!("cannot clear {}", a.out.display()))
+        .map_err(internal)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display())).map_err(internal)?;
+    let opened = if a.resume { RecordLog::reopen(&log_path, cut) } else { RecordLog::create(&log_path) };
+    let log = opened
+        .and_then(|log| {
+            if !has_header {
                 log.append(&header_line)?;
-                Ok(log)
-            })
-            .with_context(|| format!("cannot write {}", log_path.display()))
-            .map_err(internal)?;
-        (log, Vec::new())
-    };
+            }
+            Ok(log)
+        })
+        .with_context(|| format!("cannot {} {}", if a.resume { "append to" } else { "write" }, log_path.display()))
+        .map_err(internal)?;
+    if a.resume {
+        eprintln!("resuming: {} of {} samples kept from {}", kept.len(), todo.len(), log_path.display());
+    }
     let kept_index: BTreeSet<usize> = kept.iter().map(|r| r.index).collect();
     let left: Vec<&PlannedSample> = todo.iter().filter(|p| !kept_index.contains(&p.index)).collect();
     let template = sweep::template(&spec);

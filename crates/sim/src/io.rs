@@ -168,6 +168,16 @@ pub const SYNC_EVERY_RECORDS: usize = 64;
 /// The longest a [`RecordLog`] leaves records unsynced while appending.
 pub const SYNC_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
 
+impl LogState {
+    /// Syncs the file and starts a new batch.
+    fn sync(&mut self) -> io::Result<()> {
+        self.file.sync_data()?;
+        self.unsynced = 0;
+        self.last_sync = std::time::Instant::now();
+        Ok(())
+    }
+}
+
 impl RecordLog {
     /// Creates `path` empty (replacing a file there), for appending.
     pub fn create(path: &Path) -> io::Result<Self> {
@@ -230,9 +240,7 @@ impl RecordLog {
         }
         *unsynced += 1;
         if *unsynced >= SYNC_EVERY_RECORDS || last_sync.elapsed() >= SYNC_EVERY {
-            file.sync_data()?;
-            *unsynced = 0;
-            *last_sync = std::time::Instant::now();
+            st.sync()?;
         }
         Ok(())
     }
@@ -241,9 +249,7 @@ impl RecordLog {
     pub fn sync(&self) -> io::Result<()> {
         let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
         if st.unsynced > 0 {
-            st.file.sync_data()?;
-            st.unsynced = 0;
-            st.last_sync = std::time::Instant::now();
+            st.sync()?;
         }
         Ok(())
     }

@@ -439,16 +439,9 @@ pub fn sample_seed(seed: u64, index: usize) -> u64 {
     Rng::for_stream(seed ^ 0x5EED_5EED_5EED_5EED, index as u64).next_u64() >> 1
 }
 
-/// The overrides of one planned sample's run: the fixed `--set`s, then the
-/// drawn values, then `sim.seed` (from the sweep seed and the index).
-pub fn sample_overrides(spec: &SweepSpec, p: &PlannedSample) -> Vec<(String, String)> {
-    let mut ov = spec.set.clone();
-    ov.extend(drawn_overrides(spec, p));
-    ov
-}
-
-/// The overrides one planned sample adds to the sweep's [`template`]: the
-/// drawn values, then `sim.seed`.
+/// The overrides one planned sample adds to the sweep's [`template`] (its
+/// fixed `--set`s): the drawn values, then `sim.seed` (from the sweep seed
+/// and the index).
 pub fn drawn_overrides(spec: &SweepSpec, p: &PlannedSample) -> Vec<(String, String)> {
     let mut ov: Vec<(String, String)> = p.params.iter().map(|(k, v)| (k.clone(), override_value(*v))).collect();
     ov.push(("sim.seed".into(), sample_seed(spec.seed, p.index).to_string()));
@@ -475,7 +468,7 @@ pub fn override_value(v: f64) -> String {
 
 /// Runs one planned sample: its scenario is the sweep's [`template`]
 /// instantiated with the sample's [`drawn_overrides`] (the scenario, or the
-/// message, of loading it with [`sample_overrides`]).
+/// message, of loading it with the fixed `--set`s followed by those).
 pub fn run_sample(spec: &SweepSpec, template: &Result<ScenarioTemplate, String>, p: &PlannedSample) -> SampleResult {
     let params: BTreeMap<String, f64> = p.params.iter().cloned().collect();
     let invalid = |reason: String| SampleResult {
