@@ -1134,6 +1134,15 @@ mod tests {
         ]
     }
 
+    /// The default table with both axes two-mass ([`compliance_xy`]).
+    fn two_mass_params() -> XyTableParams<f64> {
+        let mut p = XyTableParams::<f64>::default();
+        let [cx, cy] = compliance_xy();
+        p.x.compliance = Some(cx);
+        p.y.compliance = Some(cy);
+        p
+    }
+
     #[test]
     fn the_table_of_a_rigid_axis_is_its_motor_and_of_a_two_mass_axis_its_own_states() {
         let x = distinct_state();
@@ -1162,10 +1171,8 @@ mod tests {
         // T_s = k (θ_m − θ_l) + c (θ̇_m − θ̇_l), k = ω_r² μ, c = 2 ζ_r ω_r μ,
         // μ = ρ(1 − ρ)J, per axis with its own f_r, ρ, ζ_r and J.
         let x = distinct_state();
-        let mut p = XyTableParams::<f64>::default();
+        let p = two_mass_params();
         let comp = compliance_xy();
-        p.x.compliance = Some(comp[0]);
-        p.y.compliance = Some(comp[1]);
         let table = XyTable::new(p);
         let axes = [
             (&p.x, X_ANGLE, X_RATE, X_TABLE_ANGLE, X_TABLE_RATE),
@@ -1197,10 +1204,8 @@ mod tests {
         // J_l θ̈_l + κ_a J θ̈_l,j = T_s − ρB θ̇_l − T_f(θ̇_l) − κ_v B θ̇_l,j − T_ext
         // with T_s in closed form, θ̇_m and θ̇_l the angles' derivatives.
         let x = distinct_state();
-        let mut p = XyTableParams::<f64>::default();
+        let p = two_mass_params();
         let comp = compliance_xy();
-        p.x.compliance = Some(comp[0]);
-        p.y.compliance = Some(comp[1]);
         let table = XyTable::new(p);
         let u = XyInput { current_cmd_a: [0.9, -0.6], load_nm: [0.07, -0.04] };
         let mut dx = [0.0; STATES];
@@ -1250,12 +1255,7 @@ mod tests {
         let accel = [200.0, -150.0];
         let load = [0.1, -0.05];
         for flex in [false, true] {
-            let mut p = XyTableParams::<f64>::default();
-            if flex {
-                let comp = compliance_xy();
-                p.x.compliance = Some(comp[0]);
-                p.y.compliance = Some(comp[1]);
-            }
+            let p = if flex { two_mass_params() } else { XyTableParams::<f64>::default() };
             let table = XyTable::new(p);
             let (x, i) = table.steady_state(angle, rate, accel, load);
             assert_eq!((x[X_CURRENT], x[Y_CURRENT]), (i[0], i[1]));
