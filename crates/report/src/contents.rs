@@ -987,6 +987,12 @@ fn held_count(r: &neuroctl_sim::maglev::study::Row) -> usize {
 
 type StudyRows<'a> = Vec<&'a neuroctl_sim::maglev::study::Row>;
 
+/// A study table's cell: the paper's value beside the row's median, with
+/// its held count and range as the detail (empty where no row).
+fn study_cell(paper: Option<f64>, r: Option<&neuroctl_sim::maglev::study::Row>) -> Cell {
+    Cell { paper, ours: r.and_then(|r| r.median), note: None, detail: r.map(study_detail) }
+}
+
 fn study_rows<'a>(rows: &'a [neuroctl_sim::maglev::study::Row], design: &str, controller: &str) -> StudyRows<'a> {
     rows.iter().filter(|r| r.design == design && r.controller == controller).collect()
 }
@@ -999,15 +1005,7 @@ fn study_table2(study: &neuroctl_sim::maglev::study::Study) -> Section {
         for (c, paper) in [("rbf-pid", paper::TABLE2_RBF), ("pid", paper::TABLE2_PID)] {
             let rs = study_rows(&study.table2, &d.design, c);
             let cells = (1..=7)
-                .map(|mm| {
-                    let r = rs.iter().find(|r| r.gap_mm == Some(mm as f64));
-                    Cell {
-                        paper: paper[mm - 1],
-                        ours: r.and_then(|r| r.median),
-                        note: None,
-                        detail: r.map(|r| study_detail(r)),
-                    }
-                })
+                .map(|mm| study_cell(paper[mm - 1], rs.iter().find(|r| r.gap_mm == Some(mm as f64)).copied()))
                 .collect();
             rows.push(Row { label: format!("{} / {c}", d.design), cells });
         }
@@ -1116,15 +1114,7 @@ fn study_table3(study: &neuroctl_sim::maglev::study::Study) -> Section {
             let cells = [1.0, 10.0]
                 .iter()
                 .enumerate()
-                .map(|(i, f)| {
-                    let r = rs.iter().find(|r| r.freq_hz == Some(*f));
-                    Cell {
-                        paper: Some(paper[i]),
-                        ours: r.and_then(|r| r.median),
-                        note: None,
-                        detail: r.map(|r| study_detail(r)),
-                    }
-                })
+                .map(|(i, f)| study_cell(Some(paper[i]), rs.iter().find(|r| r.freq_hz == Some(*f)).copied()))
                 .collect();
             rows.push(Row { label: format!("{} / {c}", d.design), cells });
         }
