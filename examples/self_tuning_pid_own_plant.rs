@@ -15,7 +15,7 @@
 
 use neuroctl_core::control::pid::PidGains;
 use neuroctl_core::control::self_tuning_pid::{
-    Action, GainTuning, IdentifierInput, SelfTuningPid, SelfTuningPidParams,
+    Action, GainRobust, GainTuning, IdentifierInput, SelfTuningPid, SelfTuningPidParams,
 };
 use neuroctl_core::control::Controller;
 use neuroctl_core::nn::rbf::{Rbf, RbfIdentifierParams};
@@ -83,6 +83,8 @@ fn main() {
         bias_per_reference: None,
         output_min: 0.0,
         output_max: 24.0,
+        // The paper's gain law (no robust modifications).
+        robust: GainRobust::OFF,
     };
     params.validate().expect("valid parameters");
     let mut pid = SelfTuningPid::new(params);

@@ -63,7 +63,14 @@ class SelfTuningPid:
     "pid-output": the filtered PID output, eq. 16 as printed),
     measurement_filter_hz (None: no filter), output_filter_hz, prewarp,
     action ("direct" | "reverse"), bias, bias_per_reference (None: fixed
-    bias), output_min, output_max.
+    bias), output_min, output_max; the robust modifications of the gain law
+    (docs/robust-adaptation.md; all off by default, the paper's law):
+    sigma_per_s (σ-modification towards the designed gains, 1/s), e_sigma
+    (e-modification, 1/(s·unit of e)), dead_zone (on e, measurement units),
+    saturation_rule ("ignore" | "freeze" | "conditional"), normalization
+    (γ_n: the step over 1 + γ_n J²‖x‖²), gain_bound ("clamp" | "project" |
+    "off"), gain_max_ratio (the upper end over the designed gain; 0: none),
+    projection_band (fraction of the designed gain).
     """
 
     def __init__(
@@ -92,6 +99,14 @@ class SelfTuningPid:
         bias_per_reference: Optional[float] = ...,
         output_min: float = ...,
         output_max: float = ...,
+        sigma_per_s: float = ...,
+        e_sigma: float = ...,
+        dead_zone: float = ...,
+        saturation_rule: Literal["ignore", "freeze", "conditional"] = ...,
+        normalization: float = ...,
+        gain_bound: Literal["clamp", "project", "off"] = ...,
+        gain_max_ratio: float = ...,
+        projection_band: float = ...,
     ) -> None: ...
     @staticmethod
     def from_scenario(
@@ -115,7 +130,14 @@ class RrnnSmc:
     Keywords (defaults `AxisControllerParams::paper_a_x()` / `paper_a_y()`;
     `.params` returns them all): dt_s, lambda_per_s, ks, alpha (5),
     per_sample_rates, e_scale_rad, edot_scale_rad_s, u_max_a, delta_min,
-    r_max, velocity_filter_hz, model_feedforward, a_n, b_n.
+    r_max, velocity_filter_hz, model_feedforward, a_n, b_n; the robust
+    modifications of the adaptation (docs/robust-adaptation.md; all off by
+    default, the paper's laws): sigma_per_s (σ-modification towards the
+    initial network, 1/s), e_sigma (e-modification, 1/rad: a leak of
+    e_sigma·|S|), dead_zone_rad_s (on S), saturation_rule ("ignore" |
+    "freeze" | "conditional"), phi_bound, h_bound, r_bound, delta_bound
+    ("clamp" | "project" | "off": how |Φ_k| ≤ u_max_a, |Ĥ| ≤ u_max_a,
+    |r_k| ≤ r_max, δ ≥ delta_min are kept), projection_band.
     """
 
     def __init__(
@@ -137,6 +159,15 @@ class RrnnSmc:
         model_feedforward: bool = ...,
         a_n: float = ...,
         b_n: float = ...,
+        sigma_per_s: float = ...,
+        e_sigma: float = ...,
+        dead_zone_rad_s: float = ...,
+        saturation_rule: Literal["ignore", "freeze", "conditional"] = ...,
+        phi_bound: Literal["clamp", "project", "off"] = ...,
+        h_bound: Literal["clamp", "project", "off"] = ...,
+        r_bound: Literal["clamp", "project", "off"] = ...,
+        delta_bound: Literal["clamp", "project", "off"] = ...,
+        projection_band: float = ...,
     ) -> None: ...
     @staticmethod
     def from_scenario(

@@ -5,6 +5,7 @@
 //! the core's `validate()` checks the result.
 
 use neuroctl_core::control::pid::PidGains;
+use neuroctl_core::control::robust::{Bound as ParamBound, SaturationRule};
 use neuroctl_core::control::rrnn_smc::{AxisControllerParams, AxisMeasurement, AxisReference, Law, RrnnSmc};
 use neuroctl_core::control::self_tuning_pid::{Action, IdentifierInput, SelfTuningPid, SelfTuningPidParams};
 use neuroctl_core::control::Controller;
@@ -44,7 +45,55 @@ const PID_KEYS: &[&str] = &[
     "bias_per_reference",
     "output_min",
     "output_max",
+    "sigma_per_s",
+    "e_sigma",
+    "dead_zone",
+    "saturation_rule",
+    "normalization",
+    "gain_bound",
+    "gain_max_ratio",
+    "projection_band",
 ];
+
+/// The keyword values of [`SaturationRule`].
+fn saturation_rule_name(r: SaturationRule) -> &'static str {
+    match r {
+        SaturationRule::Ignore => "ignore",
+        SaturationRule::Freeze => "freeze",
+        SaturationRule::Conditional => "conditional",
+    }
+}
+
+fn saturation_rule(owner: &str, k: &str, v: &Bound<'_, PyAny>) -> Result<SaturationRule, Error> {
+    match string(k, v)?.as_str() {
+        "ignore" => Ok(SaturationRule::Ignore),
+        "freeze" => Ok(SaturationRule::Freeze),
+        "conditional" => Ok(SaturationRule::Conditional),
+        other => Err(Error::Value(format!(
+            "{owner}: `{k}` = {other:?} must be \"ignore\" (the paper's law), \"freeze\" or \"conditional\""
+        ))),
+    }
+}
+
+/// The keyword values of [`ParamBound`].
+fn bound_name(b: ParamBound) -> &'static str {
+    match b {
+        ParamBound::Clamp => "clamp",
+        ParamBound::Project => "project",
+        ParamBound::Off => "off",
+    }
+}
+
+fn bound(owner: &str, k: &str, v: &Bound<'_, PyAny>) -> Result<ParamBound, Error> {
+    match string(k, v)?.as_str() {
+        "clamp" => Ok(ParamBound::Clamp),
+        "project" => Ok(ParamBound::Project),
+        "off" => Ok(ParamBound::Off),
+        other => Err(Error::Value(format!(
+            "{owner}: `{k}` = {other:?} must be \"clamp\" (the default), \"project\" or \"off\""
+        ))),
+    }
+}
 
 fn action_name(a: Action) -> &'static str {
     match a {
@@ -148,6 +197,14 @@ fn apply_pid(p: &mut SelfTuningPidParams<f64>, kw: &Bound<'_, PyDict>) -> Result
             "bias_per_reference" => p.bias_per_reference = optional_number(k, &v)?,
             "output_min" => p.output_min = number(k, &v)?,
             "output_max" => p.output_max = number(k, &v)?,
+            "sigma_per_s" => p.robust.leakage.sigma_per_s = number(k, &v)?,
+            "e_sigma" => p.robust.leakage.e_sigma = number(k, &v)?,
+            "dead_zone" => p.robust.dead_zone = number(k, &v)?,
+            "saturation_rule" => p.robust.saturation = saturation_rule("SelfTuningPid", k, &v)?,
+            "normalization" => p.robust.normalization = number(k, &v)?,
+            "gain_bound" => p.robust.gain_bound = bound("SelfTuningPid", k, &v)?,
+            "gain_max_ratio" => p.robust.gain_max_ratio = number(k, &v)?,
+            "projection_band" => p.robust.projection_band = number(k, &v)?,
             _ => unreachable!("checked by check_keywords"),
         }
     }
@@ -181,6 +238,15 @@ fn pid_params<'py>(py: Python<'py>, p: &SelfTuningPidParams<f64>) -> PyResult<Bo
     d.set_item("bias_per_reference", p.bias_per_reference)?;
     d.set_item("output_min", p.output_min)?;
     d.set_item("output_max", p.output_max)?;
+    let rb = &p.robust;
+    d.set_item("sigma_per_s", rb.leakage.sigma_per_s)?;
+    d.set_item("e_sigma", rb.leakage.e_sigma)?;
+    d.set_item("dead_zone", rb.dead_zone)?;
+    d.set_item("saturation_rule", saturation_rule_name(rb.saturation))?;
+    d.set_item("normalization", rb.normalization)?;
+    d.set_item("gain_bound", bound_name(rb.gain_bound))?;
+    d.set_item("gain_max_ratio", rb.gain_max_ratio)?;
+    d.set_item("projection_band", rb.projection_band)?;
     Ok(d)
 }
 
@@ -319,6 +385,15 @@ const AXIS_KEYS: &[&str] = &[
     "model_feedforward",
     "a_n",
     "b_n",
+    "sigma_per_s",
+    "e_sigma",
+    "dead_zone_rad_s",
+    "saturation_rule",
+    "phi_bound",
+    "h_bound",
+    "r_bound",
+    "delta_bound",
+    "projection_band",
 ];
 
 fn law_name(l: Law) -> &'static str {
@@ -366,6 +441,15 @@ fn apply_axis(p: &mut AxisControllerParams<f64>, kw: &Bound<'_, PyDict>) -> Resu
             "model_feedforward" => p.model_feedforward = boolean(k, &v)?,
             "a_n" => p.a_n = number(k, &v)?,
             "b_n" => p.b_n = number(k, &v)?,
+            "sigma_per_s" => p.robust.leakage.sigma_per_s = number(k, &v)?,
+            "e_sigma" => p.robust.leakage.e_sigma = number(k, &v)?,
+            "dead_zone_rad_s" => p.robust.dead_zone_rad_s = number(k, &v)?,
+            "saturation_rule" => p.robust.saturation = saturation_rule("RrnnSmc", k, &v)?,
+            "phi_bound" => p.robust.phi_bound = bound("RrnnSmc", k, &v)?,
+            "h_bound" => p.robust.h_bound = bound("RrnnSmc", k, &v)?,
+            "r_bound" => p.robust.r_bound = bound("RrnnSmc", k, &v)?,
+            "delta_bound" => p.robust.delta_bound = bound("RrnnSmc", k, &v)?,
+            "projection_band" => p.robust.projection_band = number(k, &v)?,
             _ => unreachable!("checked by check_keywords"),
         }
     }
@@ -567,6 +651,16 @@ impl PyRrnnSmc {
         d.set_item("model_feedforward", p.model_feedforward)?;
         d.set_item("a_n", p.a_n)?;
         d.set_item("b_n", p.b_n)?;
+        let rb = &p.robust;
+        d.set_item("sigma_per_s", rb.leakage.sigma_per_s)?;
+        d.set_item("e_sigma", rb.leakage.e_sigma)?;
+        d.set_item("dead_zone_rad_s", rb.dead_zone_rad_s)?;
+        d.set_item("saturation_rule", saturation_rule_name(rb.saturation))?;
+        d.set_item("phi_bound", bound_name(rb.phi_bound))?;
+        d.set_item("h_bound", bound_name(rb.h_bound))?;
+        d.set_item("r_bound", bound_name(rb.r_bound))?;
+        d.set_item("delta_bound", bound_name(rb.delta_bound))?;
+        d.set_item("projection_band", rb.projection_band)?;
         Ok(d)
     }
 

@@ -191,7 +191,11 @@ def stp_fmu_params(f, p):
         "bias_per_reference": p["bias_per_reference"] or 0.0,
         "output_min": p["output_min"],
         "output_max": p["output_max"],
+        "robust.saturation": enum_value(f, "robust.saturation", p["saturation_rule"]),
+        "robust.gain_bound": enum_value(f, "robust.gain_bound", p["gain_bound"]),
     }
+    out.update({f"robust.{k}": p[k] for k in ("sigma_per_s", "e_sigma", "dead_zone", "normalization",
+                                               "gain_max_ratio", "projection_band")})
     for j in range(3):
         for i in range(2):
             out[f"identifier.initial.centres[{j + 1},{i + 1}]"] = p["centres"][j][i]
@@ -212,6 +216,10 @@ def rrnn_fmu_params(f, ctrl, initial_command_a):
     out["law"] = enum_value(f, "law", ctrl.law)
     out.update({f"alpha[{i + 1}]": a for i, a in enumerate(p["alpha"])})
     out["initial_command_a"] = initial_command_a
+    out.update({f"robust.{k}": p[k] for k in ("sigma_per_s", "e_sigma", "dead_zone_rad_s", "projection_band")})
+    out["robust.saturation"] = enum_value(f, "robust.saturation", p["saturation_rule"])
+    out.update({f"robust.{b}": enum_value(f, f"robust.{b}", p[b]) for b in ("phi_bound", "h_bound", "r_bound",
+                                                                          "delta_bound")})
     assert set(out) == parameters_of(f), set(out) ^ parameters_of(f)
     return out
 
@@ -244,6 +252,7 @@ def test_the_step_size_is_the_sample_period_and_every_diagnostic_is_an_output(na
 UNITLESS = {
     "identifier.learning_rate", "identifier.momentum", "identifier.min_width", "identifier.initial.widths[1]",
     "identifier.initial.widths[2]", "identifier.initial.widths[3]", "delta_min", "r_max",
+    "robust.gain_max_ratio", "robust.projection_band",
 }
 
 

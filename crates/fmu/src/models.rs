@@ -286,6 +286,14 @@ pub fn stp_variables(tuned: bool) -> Vec<Variable<Stp>> {
             param!("identifier.initial.weights[1]", "mm", ANY, "Initial output weight of neuron 1", p => p.identifier.initial.weights[0]),
             param!("identifier.initial.weights[2]", "mm", ANY, "Initial output weight of neuron 2", p => p.identifier.initial.weights[1]),
             param!("identifier.initial.weights[3]", "mm", ANY, "Initial output weight of neuron 3", p => p.identifier.initial.weights[2]),
+            param!("robust.sigma_per_s", "1/s", range(0.0, FAST), "sigma-modification: the rate at which each gain returns to its designed value under zero error; 0 = off", p => p.robust.leakage.sigma_per_s),
+            param!("robust.e_sigma", "1/(s.mm)", range(0.0, FAST), "e-modification: a leak of e_sigma |e| towards the designed gains; 0 = off", p => p.robust.leakage.e_sigma),
+            param!("robust.dead_zone", "mm", range(0.0, FAST), "Dead zone on e: no gain step while |e| is within it; 0 = off", p => p.robust.dead_zone),
+            param!("robust.saturation", "", ANY, "What the gain law does while the last command was at an end of the span: ignore, freeze or conditional", p => p.robust.saturation),
+            param!("robust.normalization", "V2/mm4", range(0.0, FAST), "gamma_n of the normalized step, divided by 1 + gamma_n J^2 |x|^2; 0 = off", p => p.robust.normalization),
+            param!("robust.gain_bound", "", ANY, "How each gain is kept in [0, gain_max_ratio K(0)]: clamp, project or off", p => p.robust.gain_bound),
+            param!("robust.gain_max_ratio", "", range(0.0, FAST), "The upper end of each gain over its designed value (0 or >= 1); 0 = no upper end", p => p.robust.gain_max_ratio),
+            param!("robust.projection_band", "", range(0.0, 0.5), "The projection's band as a fraction of each designed gain (> 0 to project)", p => p.robust.projection_band),
         ];
         v.extend(tuning);
     }
@@ -360,6 +368,15 @@ pub fn rrnn_variables() -> Vec<Variable<Rrnn>> {
         param!("model_feedforward", "", ANY, "Add the ideal computed-torque term of the nominal model (eq. 19)", p => p.axis.model_feedforward),
         param!("a_n", "1/s", range(-FAST, FAST), "A_n = -B/J of the nominal model", p => p.axis.a_n),
         param!("b_n", "rad/(s2.A)", range(1e-12, FAST), "B_n = Kt/J of the nominal model", p => p.axis.b_n),
+        param!("robust.sigma_per_s", "1/s", range(0.0, FAST), "sigma-modification: the rate at which every adapted parameter returns to its initial value under zero error; 0 = off", p => p.axis.robust.leakage.sigma_per_s),
+        param!("robust.e_sigma", "1/rad", range(0.0, FAST), "e-modification: a leak of e_sigma |S| towards the initial values; 0 = off", p => p.axis.robust.leakage.e_sigma),
+        param!("robust.dead_zone_rad_s", "rad/s", range(0.0, FAST), "Dead zone on S: no gradient step while |S| is within it; 0 = off", p => p.axis.robust.dead_zone_rad_s),
+        param!("robust.saturation", "", ANY, "What the adaptation and int e do while |U| >= u_max_a: ignore, freeze or conditional", p => p.axis.robust.saturation),
+        param!("robust.phi_bound", "", ANY, "How each |Phi_k| <= u_max_a is kept: clamp, project or off", p => p.axis.robust.phi_bound),
+        param!("robust.h_bound", "", ANY, "How |H| <= u_max_a is kept: clamp, project or off", p => p.axis.robust.h_bound),
+        param!("robust.r_bound", "", ANY, "How each |r_k| <= r_max is kept: clamp, project or off", p => p.axis.robust.r_bound),
+        param!("robust.delta_bound", "", ANY, "How each width >= delta_min is kept: clamp, project or off", p => p.axis.robust.delta_bound),
+        param!("robust.projection_band", "", range(0.0, 0.5), "The projection's band as a fraction of each set's scale (> 0 to project)", p => p.axis.robust.projection_band),
         param!(
             "initial_command_a",
             "A",
@@ -385,8 +402,10 @@ mod tests {
     use super::*;
     use crate::vars::{describe, Causality};
     use neuroctl_core::control::pid::PidGains;
+    use neuroctl_core::control::robust::Leakage;
+    use neuroctl_core::control::rrnn_smc::AxisRobust;
     use neuroctl_core::control::rrnn_smc::Law;
-    use neuroctl_core::control::self_tuning_pid::GainTuning;
+    use neuroctl_core::control::self_tuning_pid::{GainRobust, GainTuning};
     use neuroctl_core::nn::rbf::{Rbf, RbfIdentifierParams};
 
     fn names<M: Model>(vars: &[Variable<M>], p: &M::Params, c: Causality) -> Vec<&'static str> {
@@ -423,6 +442,16 @@ mod tests {
             bias_per_reference: _,
             output_min: _,
             output_max: _,
+            robust:
+                GainRobust {
+                    leakage: Leakage { sigma_per_s: _, e_sigma: _ },
+                    dead_zone: _,
+                    saturation: _,
+                    normalization: _,
+                    gain_bound: _,
+                    gain_max_ratio: _,
+                    projection_band: _,
+                },
         } = p
         else {
             panic!("rbf-pid tunes its gains")
@@ -451,6 +480,14 @@ mod tests {
             "bias_per_reference",
             "output_min",
             "output_max",
+            "robust.sigma_per_s",
+            "robust.e_sigma",
+            "robust.dead_zone",
+            "robust.saturation",
+            "robust.normalization",
+            "robust.gain_bound",
+            "robust.gain_max_ratio",
+            "robust.projection_band",
         ] {
             assert!(has(&params, f), "rbf-pid has no parameter {f}");
         }
@@ -508,6 +545,17 @@ mod tests {
             model_feedforward: _,
             a_n: _,
             b_n: _,
+            robust:
+                AxisRobust {
+                    leakage: Leakage { sigma_per_s: _, e_sigma: _ },
+                    dead_zone_rad_s: _,
+                    saturation: _,
+                    phi_bound: _,
+                    h_bound: _,
+                    r_bound: _,
+                    delta_bound: _,
+                    projection_band: _,
+                },
         } = axis;
         let params = names(&rrnn_variables(), &a, Causality::Parameter);
         for f in [
@@ -527,6 +575,15 @@ mod tests {
             "a_n",
             "b_n",
             "initial_command_a",
+            "robust.sigma_per_s",
+            "robust.e_sigma",
+            "robust.dead_zone_rad_s",
+            "robust.saturation",
+            "robust.phi_bound",
+            "robust.h_bound",
+            "robust.r_bound",
+            "robust.delta_bound",
+            "robust.projection_band",
         ] {
             assert!(has(&params, f), "rrnn-smc has no parameter {f}");
         }

@@ -10,7 +10,7 @@
 //! ```
 
 use crate::models::Kind;
-use crate::vars::{Causality, Type, VarInfo, ACTION, IDENTIFIER_INPUT, LAW};
+use crate::vars::{Causality, Type, VarInfo, ACTION, BOUND, IDENTIFIER_INPUT, LAW, SATURATION_RULE};
 use crate::Configuration;
 
 /// The resource file's path inside the FMU's `resources/` folder.
@@ -127,6 +127,8 @@ fn base_unit(unit: &str) -> Option<([i32; 8], f64)> {
         "A/rad" => ([0, 0, 0, 1, 0, 0, 0, -1], 1.0),
         "1/(rad.A)" => ([0, 0, 0, -1, 0, 0, 0, -1], 1.0),
         "rad/(s2.A)" => ([0, 0, -2, -1, 0, 0, 0, 1], 1.0),
+        "1/rad" => ([0, 0, 0, 0, 0, 0, 0, -1], 1.0),
+        "1/(s.mm)" => ([0, -1, -1, 0, 0, 0, 0, 0], 1e3),
         _ => return None,
     })
 }
@@ -158,7 +160,7 @@ fn unit_definitions(vars: &[VarInfo]) -> String {
 
 fn type_definitions(vars: &[VarInfo]) -> String {
     let mut s = String::from("  <TypeDefinitions>\n");
-    for e in [&ACTION, &IDENTIFIER_INPUT, &LAW] {
+    for e in [&ACTION, &IDENTIFIER_INPUT, &LAW, &BOUND, &SATURATION_RULE] {
         if !vars.iter().any(|v| v.ty == Type::Enumeration(e)) {
             continue;
         }

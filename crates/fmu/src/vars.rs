@@ -9,6 +9,7 @@
 //! `fmi2Integer`, `fmi2Boolean` and enumerations); [`FmiValue`] maps a Rust
 //! field type to its FMI type and back.
 
+use neuroctl_core::control::robust::{Bound, SaturationRule};
 use neuroctl_core::control::rrnn_smc::Law;
 use neuroctl_core::control::self_tuning_pid::{Action, IdentifierInput};
 
@@ -68,6 +69,28 @@ pub static LAW: EnumType = EnumType {
         ("rrnn_smc", "U = W_RNN + H + Ks S (the paper's robust RRNN sliding-mode control)"),
         ("rnn", "U = W_RNN + Ks S (no robust compensator; the paper's baseline)"),
         ("smc_pid", "U = Ks S (a PID with Kp = 2 lambda Ks, Ki = lambda^2 Ks, Kd = Ks)"),
+    ],
+};
+
+/// The robust modifications' [`Bound`]: how a parameter is kept in its set.
+pub static BOUND: EnumType = EnumType {
+    name: "Bound",
+    description: "How an adapted parameter is kept in its set",
+    items: &[
+        ("clamp", "Clamp into the set (the default: the code's historical clamp)"),
+        ("project", "The smooth projection operator into the same set (Lavretsky and Wise 2013, 11.4)"),
+        ("off", "No bound: the unmodified law"),
+    ],
+};
+
+/// The robust modifications' [`SaturationRule`].
+pub static SATURATION_RULE: EnumType = EnumType {
+    name: "SaturationRule",
+    description: "What the adaptation does while the command is at its limit",
+    items: &[
+        ("ignore", "Adapt as if unsaturated (the papers' laws)"),
+        ("freeze", "Hold every adapted parameter (and the integral) while saturated"),
+        ("conditional", "Hold a step only while it pushes the command further into its limit"),
     ],
 };
 
@@ -287,6 +310,42 @@ impl FmiValue for Law {
             1 => Law::RrnnSmc,
             2 => Law::Rnn,
             _ => Law::SmcPid,
+        }
+    }
+}
+
+impl FmiValue for Bound {
+    const TYPE: Type = Type::Enumeration(&BOUND);
+    fn to_fmi(self) -> f64 {
+        match self {
+            Bound::Clamp => 1.0,
+            Bound::Project => 2.0,
+            Bound::Off => 3.0,
+        }
+    }
+    fn from_fmi(v: f64) -> Self {
+        match v as i64 {
+            2 => Bound::Project,
+            3 => Bound::Off,
+            _ => Bound::Clamp,
+        }
+    }
+}
+
+impl FmiValue for SaturationRule {
+    const TYPE: Type = Type::Enumeration(&SATURATION_RULE);
+    fn to_fmi(self) -> f64 {
+        match self {
+            SaturationRule::Ignore => 1.0,
+            SaturationRule::Freeze => 2.0,
+            SaturationRule::Conditional => 3.0,
+        }
+    }
+    fn from_fmi(v: f64) -> Self {
+        match v as i64 {
+            2 => SaturationRule::Freeze,
+            3 => SaturationRule::Conditional,
+            _ => SaturationRule::Ignore,
         }
     }
 }
@@ -604,5 +663,15 @@ mod tests {
         for a in [Action::Direct, Action::Reverse] {
             assert_eq!(Action::from_fmi(a.to_fmi()), a);
         }
+        for b in [Bound::Clamp, Bound::Project, Bound::Off] {
+            assert_eq!(Bound::from_fmi(b.to_fmi()), b);
+            assert!(Bound::TYPE.check(b.to_fmi()).is_ok());
+        }
+        for r in [SaturationRule::Ignore, SaturationRule::Freeze, SaturationRule::Conditional] {
+            assert_eq!(SaturationRule::from_fmi(r.to_fmi()), r);
+            assert!(SaturationRule::TYPE.check(r.to_fmi()).is_ok());
+        }
+        assert_eq!(Type::Enumeration(&BOUND).parse("project"), Ok(2.0));
+        assert_eq!(Type::Enumeration(&SATURATION_RULE).parse("conditional"), Ok(3.0));
     }
 }

@@ -11,10 +11,14 @@
 //!   any SISO plant (`rbf-pid`, and `pid` with the tuning off).
 //! - [`rrnn_smc`]: paper A's per-axis RRNN sliding-mode controller and its
 //!   baselines `rnn` and `smc-pid`, for any second-order axis.
+//! - [`robust`]: the robust modifications of adaptive laws both controllers
+//!   offer (leakage, dead zone, projection, saturation rules, normalized
+//!   gradient), off by default.
 //!
 //! Paper B's rig around the controller (sensor polynomial, DAC) is in
 //! [`crate::plants::maglev::rig`].
 pub mod pid;
+pub mod robust;
 pub mod rrnn_smc;
 pub mod self_tuning_pid;
 

@@ -42,6 +42,26 @@
 //!
 //! **Projection** keeps δ ≥ δ_min, |r_k| ≤ r_max, |Φ_k| ≤ U_max and
 //! |Ĥ| ≤ U_max; projection onto a convex set keeps the Lyapunov argument.
+//! These four clamps are the code's, not the paper's: [`AxisRobust`] makes
+//! each one a clamp (the default), the smooth projection operator or nothing.
+//!
+//! **Robust modifications** ([`AxisRobust`], [`super::robust`],
+//! docs/robust-adaptation.md), all off by default so the default is the
+//! paper's law on its own code path. With them, every adapted parameter θ
+//! (Φ_k, δ_ik, v_ik, r_k, Ĥ) with its initial value θ* takes the step
+//!
+//! ```text
+//! ρ  = 1/(1 + T (σ + σ_e |S|))                       σ- and e-modification
+//! θ⁺ = bound(θ* + (θ − θ*) ρ,  ρ g α f(S; d₀) ψ_θ)   dead zone on S; clamp, projection or none
+//! ```
+//!
+//! (ψ_θ the regressor of θ's law above: Θ_k, Φ_k ∂Θ_k/∂δ_ik, …, 1 for Ĥ).
+//! Under the saturation rule, while |U| ≥ U_max (before the clamp) the
+//! parameters are held (`Freeze`), or held while S pushes U further into its
+//! limit (`Conditional`; every law's step moves U with the sign of S to
+//! first order, since ∂U/∂Φ_k = Θ_k ≥ 0, ∂U/∂Ĥ = 1 and the other steps are
+//! Φ_k times a descent direction of Θ_k), and ∫e likewise with the sign of
+//! e (K_s λ² > 0). Θ(N−1), the network's state, is always updated.
 //!
 //! # Example: `smc-pid` on a user-defined axis
 //!
@@ -64,14 +84,20 @@
 //! assert!(theta.abs() < 1e-5, "settled: {theta}");
 //! ```
 
+use super::robust::{bounded, dead_zone, hold, leak, Bound, ErrorGains, Leakage, SaturationRule};
 use super::Controller;
 use crate::filter::{LowPass, LowPassParams};
 use crate::nn::recurrent::RecurrentGaussian;
+use crate::nn::recurrent::RecurrentPass;
 use crate::params::{check_range, ParamError};
 use crate::Real;
 
 /// Network inputs m = 2 ([e, ė]).
 pub const INPUTS: usize = 2;
+
+/// The longest impulse response [`AxisControllerParams::s_error_gains`]
+/// sums (samples).
+pub const ERROR_GAINS_MAX_SAMPLES: usize = 1_000_000;
 
 /// The three controllers of docs/paper-a-xy-table.md#variants.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,6 +148,93 @@ pub struct AxisControllerParams<R> {
     pub a_n: R,
     /// B_n = K_t/J (rad/s² per A), nominal.
     pub b_n: R,
+    /// The robust modifications (module docs): [`AxisRobust::OFF`] by
+    /// default, the paper's laws.
+    pub robust: AxisRobust<R>,
+}
+
+/// The robust modifications of one axis' adaptation (module docs,
+/// docs/robust-adaptation.md). [`AxisRobust::OFF`] is the paper's law with
+/// the code's four clamps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisRobust<R> {
+    /// σ- and e-modification on every adapted parameter, towards its
+    /// initial value: ℓ = σ + σ_e |S| (σ_e per rad/s of S).
+    pub leakage: Leakage<R>,
+    /// d₀, the dead zone on S (rad/s); 0: off. By rule from the encoder
+    /// ([`AxisControllerParams::s_error_gains`], [`super::robust::dead_zone_width`]).
+    pub dead_zone_rad_s: R,
+    /// What the adaptation and ∫e do while |U| ≥ U_max.
+    pub saturation: SaturationRule,
+    /// How each |Φ_k| ≤ U_max is kept.
+    pub phi_bound: Bound,
+    /// How |Ĥ| ≤ U_max is kept.
+    pub h_bound: Bound,
+    /// How each |r_k| ≤ r_max is kept.
+    pub r_bound: Bound,
+    /// How each δ_ik ≥ δ_min is kept.
+    pub delta_bound: Bound,
+    /// The projection's band as a fraction of each set's scale (U_max for
+    /// Φ and Ĥ, r_max, δ_min), in (0, 0.5]: the band is ε U_max wide, etc.
+    pub projection_band: R,
+}
+
+impl<R: Real> AxisRobust<R> {
+    /// Everything off: the paper's laws, the four clamps.
+    pub const OFF: Self = Self {
+        leakage: Leakage::OFF,
+        dead_zone_rad_s: R::ZERO,
+        saturation: SaturationRule::Ignore,
+        phi_bound: Bound::Clamp,
+        h_bound: Bound::Clamp,
+        r_bound: Bound::Clamp,
+        delta_bound: Bound::Clamp,
+        projection_band: R::ZERO,
+    };
+
+    /// True when the update is the paper's law (the band matters only to a
+    /// projection).
+    pub fn is_off(&self) -> bool {
+        self.leakage.is_off()
+            && self.dead_zone_rad_s == R::ZERO
+            && self.saturation == SaturationRule::Ignore
+            && [self.phi_bound, self.h_bound, self.r_bound, self.delta_bound] == [Bound::Clamp; 4]
+    }
+
+    /// The same settings in another float type.
+    pub fn cast<S: Real>(&self) -> AxisRobust<S> {
+        AxisRobust {
+            leakage: self.leakage.cast(),
+            dead_zone_rad_s: S::from_f64(self.dead_zone_rad_s.to_f64()),
+            saturation: self.saturation,
+            phi_bound: self.phi_bound,
+            h_bound: self.h_bound,
+            r_bound: self.r_bound,
+            delta_bound: self.delta_bound,
+            projection_band: S::from_f64(self.projection_band.to_f64()),
+        }
+    }
+
+    /// Rates ≥ 0, the dead zone ≥ 0, a band in (0, 0.5] when a bound
+    /// projects.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.leakage.validate("robust.sigma_per_s", "robust.e_sigma")?;
+        check_range("robust.dead_zone_rad_s", self.dead_zone_rad_s, R::ZERO, R::from_f64(1e9))?;
+        let projects = [self.phi_bound, self.h_bound, self.r_bound, self.delta_bound].contains(&Bound::Project);
+        if projects {
+            check_range("robust.projection_band", self.projection_band, R::from_f64(1e-6), R::HALF)?;
+        } else {
+            check_range("robust.projection_band", self.projection_band, R::ZERO, R::HALF)?;
+        }
+        Ok(())
+    }
+}
+
+impl<R: Real> Default for AxisRobust<R> {
+    /// [`AxisRobust::OFF`].
+    fn default() -> Self {
+        Self::OFF
+    }
 }
 
 impl<R: Real> AxisControllerParams<R> {
@@ -165,6 +278,7 @@ impl<R: Real> AxisControllerParams<R> {
             model_feedforward: false,
             a_n: axis.a_n(),
             b_n: axis.b_n(),
+            robust: AxisRobust::OFF,
         }
     }
 
@@ -187,7 +301,41 @@ impl<R: Real> AxisControllerParams<R> {
             model_feedforward: self.model_feedforward,
             a_n: c(self.a_n),
             b_n: c(self.b_n),
+            robust: self.robust.cast(),
         }
+    }
+
+    /// The norms of the map from the encoder's angle error to S
+    /// ([`super::robust::ErrorGains`], the input of the dead-zone rule): an
+    /// angle error n_k enters e = θ_m − θ_r as −n_k and ė as minus its
+    /// backward difference (n_k − n_(k−1))/T through the velocity filter,
+    /// so S's impulse response is h_k = −(2λ δ_k + LPF[(δ_k − δ_(k−1))/T]).
+    /// The integral term λ² ∫e is left out: a bounded error's integral
+    /// grows only over the closed loop's own time, which corrects it.
+    /// Computed by running the controller's own filter on the impulse
+    /// until the tail is below 10⁻¹² of the first sample (the filter's pole
+    /// is inside the unit circle for any valid cutoff), at most
+    /// [`ERROR_GAINS_MAX_SAMPLES`] samples. Needs `validate()` to pass.
+    pub fn s_error_gains(&self) -> ErrorGains<R> {
+        let t = self.dt_s;
+        let mut filter = LowPass::new(&LowPassParams { cutoff_hz: self.velocity_filter_hz, dt_s: t, prewarp: false });
+        let two_lambda = R::TWO * self.lambda_per_s;
+        let (mut l1, mut l2_sq, mut prev) = (R::ZERO, R::ZERO, R::ZERO);
+        let tiny = R::from_f64(1e-12);
+        let mut first = R::ZERO;
+        for k in 0..ERROR_GAINS_MAX_SAMPLES {
+            let n = if k == 0 { R::ONE } else { R::ZERO };
+            let h = two_lambda * n + filter.update((n - prev) / t);
+            prev = n;
+            if k == 0 {
+                first = h.abs();
+            } else if h.abs() <= tiny * first {
+                break;
+            }
+            l1 += h.abs();
+            l2_sq += h.sq();
+        }
+        ErrorGains { l1, l2: l2_sq.sqrt() }
     }
 
     /// Checks every parameter.
@@ -206,6 +354,7 @@ impl<R: Real> AxisControllerParams<R> {
         check_range("r_max", self.r_max, R::ZERO, big)?;
         check_range("a_n", self.a_n, -big, big)?;
         check_range("b_n", self.b_n, R::from_f64(1e-12), big)?;
+        self.robust.validate()?;
         LowPassParams { cutoff_hz: self.velocity_filter_hz, dt_s: self.dt_s, prewarp: false }
             .validate()
             .map_err(|_| ParamError::OutOfRange("velocity_filter_hz"))
@@ -261,6 +410,19 @@ pub struct AxisDiagnostics<R> {
     pub rejected: u32,
 }
 
+/// The signals of one sample before anything is committed.
+struct Sample<R: Real, const K: usize> {
+    filter: LowPass<R>,
+    e: R,
+    edot: R,
+    integral: R,
+    s: R,
+    pass: Option<RecurrentPass<R, INPUTS, K>>,
+    w_rnn: R,
+    u_raw: R,
+    u: R,
+}
+
 /// One axis' controller with `K` hidden neurons (paper: 10).
 #[derive(Debug, Clone)]
 pub struct RrnnSmc<R: Real, const K: usize> {
@@ -276,6 +438,8 @@ pub struct RrnnSmc<R: Real, const K: usize> {
     started: bool,
     last: AxisDiagnostics<R>,
     rejected: u32,
+    /// The robust modifications are all off: the paper's law's own path.
+    paper: bool,
 }
 
 impl<R: Real, const K: usize> RrnnSmc<R, K> {
@@ -302,6 +466,7 @@ impl<R: Real, const K: usize> RrnnSmc<R, K> {
             started: false,
             last: AxisDiagnostics::default(),
             rejected: 0,
+            paper: params.robust.is_off(),
         }
     }
 
@@ -348,26 +513,13 @@ impl<R: Real, const K: usize> RrnnSmc<R, K> {
     }
 }
 
-impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
-    type Reference = AxisReference<R>;
-    type Measurement = AxisMeasurement<R>;
-    /// The current command U (A), within ±U_max.
-    type Output = R;
-    type Diagnostics = AxisDiagnostics<R>;
-
-    #[inline]
-    fn update(&mut self, r: &AxisReference<R>, m: &AxisMeasurement<R>) -> (R, &AxisDiagnostics<R>) {
+impl<R: Real, const K: usize> RrnnSmc<R, K> {
+    /// The signals of one sample from a finite reference and measurement:
+    /// ė, e, S with the candidate ∫e, the forward pass and U (nothing is
+    /// committed). Shared by the paper's path and the robust one.
+    #[inline(always)]
+    fn sample(&self, r: &AxisReference<R>, m: &AxisMeasurement<R>) -> Sample<R, K> {
         let p = self.params;
-        let finite_in = r.angle_rad.is_finite()
-            && r.rate_rad_s.is_finite()
-            && r.accel_rad_s2.is_finite()
-            && m.angle_rad.is_finite()
-            && m.rate_rad_s.is_none_or(|v| v.is_finite());
-        if !finite_in {
-            self.rejected = self.rejected.saturating_add(1);
-            self.last.rejected = self.rejected;
-            return (self.last.u, &self.last);
-        }
         // Velocity estimate (the filter state is committed below).
         let mut filter = self.rate_filter;
         let rate = match m.rate_rad_s {
@@ -398,7 +550,139 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
             let w = (r.accel_rad_s2 - p.a_n * rate + R::TWO * lam * edot + lam * lam * e - p.a_n * s) / p.b_n;
             u += w;
         }
-        let u = u.clamp(-p.u_max_a, p.u_max_a);
+        Sample { filter, e, edot, integral, s, pass, w_rnn, u_raw: u, u: u.clamp(-p.u_max_a, p.u_max_a) }
+    }
+
+    /// One sample with the robust modifications (module docs), from a
+    /// finite reference and measurement.
+    #[inline(never)]
+    fn update_robust(&mut self, r: &AxisReference<R>, m: &AxisMeasurement<R>) -> (R, &AxisDiagnostics<R>) {
+        let Sample { filter, e, edot, integral, s, pass, w_rnn, u_raw, u } = self.sample(r, m);
+        let p = self.params;
+        let rb = p.robust;
+        let g = if p.per_sample_rates { R::ONE } else { p.dt_s };
+        let (at_high, at_low) = (u_raw >= p.u_max_a, u_raw <= -p.u_max_a);
+        // Every law's step moves U with the sign of S; ∫e with that of e.
+        let frozen = hold(rb.saturation, at_high, at_low, s);
+        let integral = if hold(rb.saturation, at_high, at_low, e) { self.integral } else { integral };
+        let rho = rb.leakage.factor(p.dt_s, s);
+        // Each step is the paper's, g α f(S; d₀) ψ, times ρ, in the paper's
+        // order of operations: with everything neutral (ρ = 1, d₀ = 0,
+        // clamps) the path is the paper's law bit for bit. While held,
+        // nothing moves (no step, no leak, no bound).
+        let sd = dead_zone(s, rb.dead_zone_rad_s);
+        let leaking = !rb.leakage.is_off();
+        let lk = |theta: R, prior: R| if leaking { leak(theta, prior, rho) } else { theta };
+        let (u_max, band) = (p.u_max_a, rb.projection_band);
+        let mut h_next = self.h_hat;
+        if p.law == Law::RrnnSmc && !frozen {
+            let step = g * p.alpha[4] * sd * rho;
+            h_next = bounded(rb.h_bound, lk(self.h_hat, R::ZERO), step, -u_max, u_max, band * u_max);
+        }
+        let scalars_finite = u.is_finite() && s.is_finite() && integral.is_finite() && h_next.is_finite();
+        if let Some(pass) = &pass {
+            let (net, init) = (&self.net, &self.initial);
+            let next = if frozen {
+                RecurrentGaussian { theta_prev: pass.theta, ..*net }
+            } else {
+                RecurrentGaussian {
+                    weights: core::array::from_fn(|k| {
+                        let step = g * p.alpha[0] * sd * pass.theta[k] * rho;
+                        bounded(rb.phi_bound, lk(net.weights[k], init.weights[k]), step, -u_max, u_max, band * u_max)
+                    }),
+                    widths: core::array::from_fn(|k| {
+                        core::array::from_fn(|i| {
+                            let dd = net.d_theta_d_width(pass, i, k);
+                            let step = g * p.alpha[1] * sd * net.weights[k] * dd * rho;
+                            let theta = lk(net.widths[k][i], init.widths[k][i]);
+                            let top = R::from_f64(f64::INFINITY);
+                            bounded(rb.delta_bound, theta, step, p.delta_min, top, band * p.delta_min)
+                        })
+                    }),
+                    centres: core::array::from_fn(|k| {
+                        core::array::from_fn(|i| {
+                            let dv = net.d_theta_d_centre(pass, i, k);
+                            let step = g * p.alpha[2] * sd * net.weights[k] * dv * rho;
+                            lk(net.centres[k][i], init.centres[k][i]) + step
+                        })
+                    }),
+                    recurrence: core::array::from_fn(|k| {
+                        let dr = net.d_theta_d_recurrence(pass, k);
+                        let step = g * p.alpha[3] * sd * net.weights[k] * dr * rho;
+                        let theta = lk(net.recurrence[k], init.recurrence[k]);
+                        bounded(rb.r_bound, theta, step, -p.r_max, p.r_max, band * p.r_max)
+                    }),
+                    theta_prev: pass.theta,
+                }
+            };
+            if !(scalars_finite && next.is_finite()) {
+                self.rejected = self.rejected.saturating_add(1);
+                self.last.rejected = self.rejected;
+                return (self.last.u, &self.last);
+            }
+            self.net = next;
+            self.phi_norm = self.net.weights_norm_sq().sqrt();
+        } else if !scalars_finite {
+            self.rejected = self.rejected.saturating_add(1);
+            self.last.rejected = self.rejected;
+            return (self.last.u, &self.last);
+        }
+        self.commit(m, filter, h_next, integral, (u, s, e, edot, w_rnn))
+    }
+
+    /// Commits a sample's state and diagnostics.
+    #[inline(always)]
+    fn commit(
+        &mut self,
+        m: &AxisMeasurement<R>,
+        filter: LowPass<R>,
+        h_next: R,
+        integral: R,
+        (u, s, e, edot, w_rnn): (R, R, R, R, R),
+    ) -> (R, &AxisDiagnostics<R>) {
+        self.h_hat = h_next;
+        self.integral = integral;
+        self.prev_angle = m.angle_rad;
+        self.rate_filter = filter;
+        self.started = true;
+        self.last = AxisDiagnostics {
+            u,
+            s,
+            e,
+            edot,
+            w_rnn,
+            h_hat: self.h_hat,
+            phi_norm: self.phi_norm,
+            rejected: self.rejected,
+        };
+        (u, &self.last)
+    }
+}
+
+impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
+    type Reference = AxisReference<R>;
+    type Measurement = AxisMeasurement<R>;
+    /// The current command U (A), within ±U_max.
+    type Output = R;
+    type Diagnostics = AxisDiagnostics<R>;
+
+    #[inline]
+    fn update(&mut self, r: &AxisReference<R>, m: &AxisMeasurement<R>) -> (R, &AxisDiagnostics<R>) {
+        let p = self.params;
+        let finite_in = r.angle_rad.is_finite()
+            && r.rate_rad_s.is_finite()
+            && r.accel_rad_s2.is_finite()
+            && m.angle_rad.is_finite()
+            && m.rate_rad_s.is_none_or(|v| v.is_finite());
+        if !finite_in {
+            self.rejected = self.rejected.saturating_add(1);
+            self.last.rejected = self.rejected;
+            return (self.last.u, &self.last);
+        }
+        if !self.paper {
+            return self.update_robust(r, m);
+        }
+        let Sample { filter, e, edot, integral, s, pass, w_rnn, u, .. } = self.sample(r, m);
 
         // Adaptation, with the pre-update Φ.
         let g = if p.per_sample_rates { R::ONE } else { p.dt_s };
@@ -446,22 +730,7 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
             return (self.last.u, &self.last);
         }
         // Commit (the network above).
-        self.h_hat = h_next;
-        self.integral = integral;
-        self.prev_angle = m.angle_rad;
-        self.rate_filter = filter;
-        self.started = true;
-        self.last = AxisDiagnostics {
-            u,
-            s,
-            e,
-            edot,
-            w_rnn,
-            h_hat: self.h_hat,
-            phi_norm: self.phi_norm,
-            rejected: self.rejected,
-        };
-        (u, &self.last)
+        self.commit(m, filter, h_next, integral, (u, s, e, edot, w_rnn))
     }
 
     fn reset(&mut self) {
@@ -509,6 +778,7 @@ mod tests {
             model_feedforward: feedforward,
             a_n: -b / j,
             b_n: kt / j,
+            robust: AxisRobust::OFF,
         }
     }
 
@@ -674,6 +944,7 @@ mod tests {
             model_feedforward: false,
             a_n: p.a_n as f32,
             b_n: p.b_n as f32,
+            robust: AxisRobust::OFF,
         };
         pf.validate().unwrap();
         // The same samples in f32 and f64 give the same commands to f32
@@ -1208,5 +1479,429 @@ mod tests {
         assert_eq!((*c.network(), c.h_hat()), (lively_network(), 0.0));
         assert_eq!(c.update(&r, &m).0, first);
         assert_eq!(c.params(), &p);
+    }
+
+    // ---- The robust modifications (issue 26, docs/robust-adaptation.md) ----
+
+    /// Every adapted parameter in one array: Φ (10), δ (20), v (20), r (10), Ĥ.
+    fn flat(net: &RecurrentGaussian<f64, INPUTS, 10>, h: f64) -> [f64; 61] {
+        let mut v = [0.0; 61];
+        v[..10].copy_from_slice(&net.weights);
+        v[10..30].copy_from_slice(net.widths.as_flattened());
+        v[30..50].copy_from_slice(net.centres.as_flattened());
+        v[50..60].copy_from_slice(&net.recurrence);
+        v[60] = h;
+        v
+    }
+
+    fn state(c: &RrnnSmc<f64, 10>) -> [f64; 61] {
+        flat(c.network(), c.h_hat())
+    }
+
+    /// A reference off the axis at rest: a 30 rad/s sine of 5 mrad.
+    fn sine_sample(k: usize, dt: f64) -> (AxisReference<f64>, AxisMeasurement<f64>) {
+        let t = k as f64 * dt;
+        let r = AxisReference {
+            angle_rad: 0.005 * (30.0 * t).sin(),
+            rate_rad_s: 0.15 * (30.0 * t).cos(),
+            accel_rad_s2: 0.0,
+        };
+        (r, AxisMeasurement { angle_rad: 0.001 * (7.0 * t).sin(), rate_rad_s: None })
+    }
+
+    /// A sample with S = ė exactly (λ = 0): the reference rate `rate`, the
+    /// axis at rest at 0.
+    fn rate_sample(rate: f64) -> (AxisReference<f64>, AxisMeasurement<f64>) {
+        (
+            AxisReference { angle_rad: 0.0, rate_rad_s: rate, accel_rad_s2: 0.0 },
+            AxisMeasurement { angle_rad: 0.0, rate_rad_s: Some(0.0) },
+        )
+    }
+
+    fn robust(p: AxisControllerParams<f64>, rb: AxisRobust<f64>) -> AxisControllerParams<f64> {
+        let q = AxisControllerParams { robust: rb, ..p };
+        q.validate().unwrap();
+        q
+    }
+
+    #[test]
+    fn the_defaults_are_the_papers_laws_with_every_modification_off() {
+        for p in [
+            AxisControllerParams::<f64>::paper_a_x(),
+            AxisControllerParams::paper_a_y(),
+            AxisControllerParams::default(),
+        ] {
+            assert_eq!(p.robust, AxisRobust::OFF);
+            assert!(p.robust.is_off() && RrnnSmc::<f64, 10>::new(p).paper);
+        }
+        // Each setting alone leaves the paper's path.
+        let on: [fn(&mut AxisRobust<f64>); 8] = [
+            |r| r.leakage.sigma_per_s = 0.1,
+            |r| r.leakage.e_sigma = 0.1,
+            |r| r.dead_zone_rad_s = 0.1,
+            |r| r.saturation = SaturationRule::Freeze,
+            |r| r.phi_bound = Bound::Project,
+            |r| r.h_bound = Bound::Off,
+            |r| r.r_bound = Bound::Project,
+            |r| r.delta_bound = Bound::Off,
+        ];
+        for (k, f) in on.iter().enumerate() {
+            let mut rb = AxisRobust { projection_band: 0.1, ..AxisRobust::OFF };
+            f(&mut rb);
+            assert!(!rb.is_off(), "setting {k}");
+        }
+    }
+
+    #[test]
+    fn with_every_modification_neutral_the_robust_path_is_the_papers_law_bit_for_bit() {
+        // Freeze on a loop that never saturates (U_max = 1000 A), and the
+        // projection on every bound while every parameter stays inside its
+        // inner set: the robust path must compute exactly the paper's law.
+        for law in [Law::RrnnSmc, Law::Rnn, Law::SmcPid] {
+            let p = params(law, false, 1e-3);
+            let neutral = [
+                AxisRobust { saturation: SaturationRule::Freeze, ..AxisRobust::OFF },
+                AxisRobust {
+                    phi_bound: Bound::Project,
+                    h_bound: Bound::Project,
+                    r_bound: Bound::Project,
+                    delta_bound: Bound::Project,
+                    projection_band: 0.1,
+                    ..AxisRobust::OFF
+                },
+            ];
+            for rb in neutral {
+                let mut paper = RrnnSmc::<f64, 10>::with_network(p, lively_network());
+                let mut other = RrnnSmc::<f64, 10>::with_network(robust(p, rb), lively_network());
+                assert!(paper.paper && !other.paper);
+                for k in 0..300 {
+                    let (r, m) = sine_sample(k, p.dt_s);
+                    let (a, b) = (paper.update(&r, &m).0, other.update(&r, &m).0);
+                    assert_eq!(a.to_bits(), b.to_bits(), "{law:?} {rb:?} k={k}");
+                    assert_eq!(state(&paper).map(f64::to_bits), state(&other).map(f64::to_bits), "{law:?} k={k}");
+                    assert_eq!(paper.integral.to_bits(), other.integral.to_bits());
+                }
+                if law != Law::SmcPid {
+                    assert_ne!(state(&paper), flat(&lively_network(), 0.0), "{law:?}: the law must have moved");
+                }
+            }
+        }
+    }
+
+    /// How close the sampled leak's rate comes to its continuous rate: the
+    /// semi-implicit step gives ln(1 + ℓT)/T = ℓ(1 − ℓT/2 + …).
+    const LEAK_RATE_TOLERANCE: f64 = 1e-2;
+
+    #[test]
+    fn sigma_modification_returns_every_parameter_to_its_initial_value_at_the_rate_sigma() {
+        // λ = 0, so S = ė: 40 samples with ė = 0.2 rad/s move every
+        // parameter, then S = 0 exactly: no gradient, only the leak, which
+        // must take each θ − θ* down by (1 + σT)^−n, the rate σ.
+        let sigma = 2.0;
+        let mut p = params(Law::RrnnSmc, false, 1e-3);
+        p.lambda_per_s = 0.0;
+        p.alpha = [5.0, 1.0, 1.0, 5.0, 20.0];
+        let p = robust(p, AxisRobust { leakage: Leakage { sigma_per_s: sigma, e_sigma: 0.0 }, ..AxisRobust::OFF });
+        let start = lively_network();
+        let mut c = RrnnSmc::<f64, 10>::with_network(p, start);
+        let moving = rate_sample(0.2);
+        for _ in 0..40 {
+            c.update(&moving.0, &moving.1);
+        }
+        let (before, prior) = (state(&c), flat(&start, 0.0));
+        let n = 500;
+        let still = rate_sample(0.0);
+        for _ in 0..n {
+            assert_eq!(c.update(&still.0, &still.1).1.s, 0.0);
+        }
+        let after = state(&c);
+        let want = (1.0 + sigma * p.dt_s).powi(-n);
+        let mut checked = 0;
+        for j in 0..61 {
+            let (d0, d1) = (before[j] - prior[j], after[j] - prior[j]);
+            if d0.abs() < 1e-9 {
+                continue;
+            }
+            let ratio = d1 / d0;
+            assert!((ratio - want).abs() <= 1e-9, "parameter {j}: {ratio} vs {want}");
+            let rate = -ratio.ln() / (n as f64 * p.dt_s);
+            assert!((rate / sigma - 1.0).abs() < LEAK_RATE_TOLERANCE, "parameter {j}: rate {rate}");
+            checked += 1;
+        }
+        // Φ, δ, v, r and Ĥ had all moved away from the prior.
+        assert!(checked >= 50, "only {checked} parameters moved");
+        assert!((before[60] - prior[60]).abs() > 1e-3, "Ĥ moved");
+    }
+
+    #[test]
+    fn e_modification_leaks_at_sigma_e_times_s_and_not_at_all_when_s_is_zero() {
+        // From the prior itself, one sample: θ⁺ − θ* = ρ Δ with Δ the
+        // paper's step, ρ = 1/(1 + T σ_e |S|): against the paper's law from
+        // the same start, every parameter's step is scaled by ρ, more for a
+        // larger |S|.
+        let e_sigma = 30.0;
+        let mut p = params(Law::RrnnSmc, false, 1e-3);
+        p.lambda_per_s = 0.0;
+        let pe = robust(p, AxisRobust { leakage: Leakage { sigma_per_s: 0.0, e_sigma }, ..AxisRobust::OFF });
+        let prior = flat(&lively_network(), 0.0);
+        for s in [0.5, -2.0] {
+            let mut paper = RrnnSmc::<f64, 10>::with_network(p, lively_network());
+            let mut emod = RrnnSmc::<f64, 10>::with_network(pe, lively_network());
+            let (r, m) = rate_sample(s);
+            paper.update(&r, &m);
+            emod.update(&r, &m);
+            let rho = 1.0 / (1.0 + p.dt_s * e_sigma * f64::abs(s));
+            let (a, b) = (state(&paper), state(&emod));
+            let mut moved = 0;
+            for j in 0..61 {
+                let step = a[j] - prior[j];
+                // (Steps above 10⁻⁸: the ratio of smaller ones is rounding.)
+                if step.abs() > 1e-8 {
+                    assert!(((b[j] - prior[j]) / step - rho).abs() < 1e-6, "S {s}, parameter {j}");
+                    moved += 1;
+                }
+            }
+            assert!(moved > 20, "S {s}: only {moved} parameters moved");
+        }
+        // Away from the prior, S = 0 exactly: no leak (σ-modification would).
+        let mut c = RrnnSmc::<f64, 10>::with_network(pe, lively_network());
+        let moving = rate_sample(0.2);
+        for _ in 0..40 {
+            c.update(&moving.0, &moving.1);
+        }
+        let moved = state(&c);
+        assert_ne!(moved, prior);
+        let still = rate_sample(0.0);
+        for _ in 0..100 {
+            c.update(&still.0, &still.1);
+        }
+        assert_eq!(state(&c), moved, "S = 0: e-modification does not leak");
+    }
+
+    #[test]
+    fn nothing_moves_inside_the_dead_zone_and_outside_it_only_the_excess_drives() {
+        let d0 = 50.0;
+        let p = params(Law::RrnnSmc, false, 1e-3);
+        let pz = robust(p, AxisRobust { dead_zone_rad_s: d0, ..AxisRobust::OFF });
+        let (mut paper, mut zoned) = (
+            RrnnSmc::<f64, 10>::with_network(p, lively_network()),
+            RrnnSmc::<f64, 10>::with_network(pz, lively_network()),
+        );
+        for k in 0..300 {
+            let (r, m) = sine_sample(k, p.dt_s);
+            paper.update(&r, &m);
+            let d = *zoned.update(&r, &m).1;
+            assert!(d.s.abs() < d0, "the run must stay inside the zone: S = {}", d.s);
+            assert_eq!(state(&zoned), flat(&lively_network(), 0.0), "k={k}: a parameter moved inside the dead zone");
+        }
+        assert_ne!(state(&paper), flat(&lively_network(), 0.0), "without the zone the same samples adapt");
+        // Outside: Ĥ's step is g α5 (S − d₀).
+        let mut q = params(Law::RrnnSmc, false, 1e-3);
+        q.lambda_per_s = 0.0;
+        let q = robust(q, AxisRobust { dead_zone_rad_s: 0.3, ..AxisRobust::OFF });
+        let mut c = RrnnSmc::<f64, 10>::new(q);
+        let (r, m) = rate_sample(1.3);
+        c.update(&r, &m);
+        assert!((c.h_hat() - q.dt_s * q.alpha[4] * 1.0).abs() < 1e-15, "Ĥ {}", c.h_hat());
+        let (r, m) = rate_sample(-1.3);
+        c.update(&r, &m);
+        assert!(c.h_hat().abs() < 1e-15, "Ĥ {}", c.h_hat());
+    }
+
+    /// A network whose output near x = 0 is about +1.5 A.
+    fn pushing_network() -> RecurrentGaussian<f64, INPUTS, 10> {
+        let mut n = lively_network();
+        n.weights = [0.5; 10];
+        n
+    }
+
+    #[test]
+    fn nothing_adapts_while_saturated_under_freeze_and_conditional_lets_the_law_pull_out() {
+        // U_max = 0.05 A below Ŵ ≈ 1.5 A: every sample saturates high. λ = 0
+        // so S = ė, of either sign at will.
+        let mut p = params(Law::RrnnSmc, false, 1e-3);
+        p.lambda_per_s = 0.0;
+        p.u_max_a = 0.05;
+        for (rule, s, held) in [
+            (SaturationRule::Ignore, 0.01, false),
+            (SaturationRule::Ignore, -0.01, false),
+            (SaturationRule::Freeze, 0.01, true),
+            (SaturationRule::Freeze, -0.01, true),
+            (SaturationRule::Conditional, 0.01, true),
+            (SaturationRule::Conditional, -0.01, false),
+        ] {
+            let q = robust(p, AxisRobust { saturation: rule, ..AxisRobust::OFF });
+            let mut c = RrnnSmc::<f64, 10>::with_network(q, pushing_network());
+            // e of the sign of S, so that ∫e is held or not like the rest.
+            let r = AxisReference { angle_rad: s, rate_rad_s: s, accel_rad_s2: 0.0 };
+            let m = AxisMeasurement { angle_rad: 0.0, rate_rad_s: Some(0.0) };
+            for k in 0..50 {
+                let before = (state(&c), c.integral);
+                let (u, d) = c.update(&r, &m);
+                let (u, s_k) = (u, d.s);
+                assert_eq!((u, s_k), (q.u_max_a, s), "{rule:?}: saturated high with S = {s}");
+                let after = (state(&c), c.integral);
+                if held {
+                    assert_eq!(after, before, "{rule:?} S = {s} k={k}: moved while saturated");
+                } else {
+                    assert_ne!(after.0, before.0, "{rule:?} S = {s} k={k}: must adapt");
+                    assert_ne!(after.1, before.1, "{rule:?} S = {s} k={k}: ∫e must integrate");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn projection_never_leaves_its_sets_and_removing_a_bound_removes_it() {
+        let mut p = params(Law::RrnnSmc, false, 1e-3);
+        p.u_max_a = 0.5;
+        p.per_sample_rates = true;
+        p.alpha = [5.0, 5.0, 1.0, 50.0, 5.0];
+        let all = |b: Bound| AxisRobust {
+            phi_bound: b,
+            h_bound: b,
+            r_bound: b,
+            delta_bound: b,
+            projection_band: 0.1,
+            ..AxisRobust::OFF
+        };
+        let run = |rb: AxisRobust<f64>, each: &mut dyn FnMut(&RrnnSmc<f64, 10>)| {
+            let q = robust(p, rb);
+            let mut c = RrnnSmc::<f64, 10>::with_network(q, lively_network());
+            for k in 0..400 {
+                let (r, _) = sine_sample(k, p.dt_s);
+                c.update(&r, &AxisMeasurement { angle_rad: 0.0, rate_rad_s: Some(0.0) });
+                each(&c);
+            }
+        };
+        let mut in_band = [false; 4];
+        run(all(Bound::Project), &mut |c| {
+            let n = c.network();
+            for j in 0..10 {
+                assert!(n.widths[j].iter().all(|d| *d >= p.delta_min));
+                assert!(n.recurrence[j].abs() <= p.r_max && n.weights[j].abs() <= p.u_max_a);
+                in_band[0] |= n.weights[j].abs() > 0.9 * p.u_max_a;
+                in_band[1] |= n.recurrence[j].abs() > 0.9 * p.r_max;
+                in_band[2] |= n.widths[j].iter().any(|d| *d < 1.1 * p.delta_min);
+            }
+            assert!(c.h_hat().abs() <= p.u_max_a);
+            in_band[3] |= c.h_hat().abs() > 0.9 * p.u_max_a;
+        });
+        assert_eq!(in_band, [true; 4], "each projection must have acted in its band (Φ, r, δ, Ĥ)");
+        // Off: the same run leaves every set.
+        let mut out = [false; 4];
+        run(all(Bound::Off), &mut |c| {
+            let n = c.network();
+            out[0] |= n.weights.iter().any(|w| w.abs() > p.u_max_a);
+            out[1] |= n.recurrence.iter().any(|r| r.abs() > p.r_max);
+            out[2] |= n.widths.as_flattened().iter().any(|d| *d < p.delta_min);
+            out[3] |= c.h_hat().abs() > p.u_max_a;
+        });
+        assert_eq!(out, [true; 4], "without the bounds the run leaves each set (Φ, r, δ, Ĥ)");
+    }
+
+    /// A deterministic uniform draw in [−½, ½) (a 64-bit LCG).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    /// Relative agreement of a sampled rms with its ‖h‖₂ prediction over
+    /// 200 000 samples (the sampling error of a variance is about √(2/N)).
+    const RMS_TOLERANCE: f64 = 0.02;
+
+    #[test]
+    fn the_error_gains_bound_what_an_encoder_quantum_can_make_of_s() {
+        // The controller itself, reference at rest, fed a quantization-like
+        // error n_k ∈ [−q/2, q/2): S − λ²∫e = ė + 2λe is h ∗ n. Its largest
+        // value never exceeds ‖h‖₁ q/2, the worst sequence (n_k = q/2 with
+        // the sign of h at the lag) reaches it, and its rms is ‖h‖₂ q/√12.
+        for p in [AxisControllerParams::<f64>::paper_a_x(), AxisControllerParams::paper_a_y()] {
+            let g = p.s_error_gains();
+            let q = 2.0 * core::f64::consts::PI * 1e-6 / 4e-3;
+            let part = |d: &AxisDiagnostics<f64>| d.edot + 2.0 * p.lambda_per_s * d.e;
+            let mut c = RrnnSmc::<f64, 10>::new(AxisControllerParams { law: Law::SmcPid, ..p });
+            let r = AxisReference::default();
+            c.update(&r, &AxisMeasurement { angle_rad: 0.0, rate_rad_s: None });
+            let (mut seed, mut sum_sq, mut largest) = (7u64, 0.0, 0.0f64);
+            let n = 200_000;
+            for _ in 0..n {
+                let d = *c.update(&r, &AxisMeasurement { angle_rad: q * uniform(&mut seed), rate_rad_s: None }).1;
+                let v = part(&d);
+                sum_sq += v * v;
+                largest = largest.max(v.abs());
+            }
+            assert!(largest <= g.l1 * q / 2.0, "{largest} > ‖h‖₁ q/2 = {}", g.l1 * q / 2.0);
+            let rms = (sum_sq / n as f64).sqrt();
+            let want = g.l2 * q / 12f64.sqrt();
+            assert!((rms / want - 1.0).abs() < RMS_TOLERANCE, "rms {rms} vs ‖h‖₂ q/√12 = {want}");
+            // The worst sequence: h from an impulse, then n_j = (q/2) sign(h_(K−j))
+            // makes |h ∗ n|(K) = Σ|h| q/2 (the tail beyond K = 60 is below
+            // 10⁻⁴⁰ of h_0).
+            const K: usize = 60;
+            let mut h = [0.0; K + 1];
+            let mut c = RrnnSmc::<f64, 10>::new(AxisControllerParams { law: Law::SmcPid, ..p });
+            c.update(&r, &AxisMeasurement { angle_rad: 0.0, rate_rad_s: None });
+            for (k, hk) in h.iter_mut().enumerate() {
+                let n = if k == 0 { 1.0 } else { 0.0 };
+                *hk = part(c.update(&r, &AxisMeasurement { angle_rad: n, rate_rad_s: None }).1);
+            }
+            let mut c = RrnnSmc::<f64, 10>::new(AxisControllerParams { law: Law::SmcPid, ..p });
+            c.update(&r, &AxisMeasurement { angle_rad: 0.0, rate_rad_s: None });
+            let mut d = AxisDiagnostics::default();
+            for j in 0..=K {
+                let n = q / 2.0 * h[K - j].signum();
+                d = *c.update(&r, &AxisMeasurement { angle_rad: n, rate_rad_s: None }).1;
+            }
+            assert!((part(&d).abs() / (g.l1 * q / 2.0) - 1.0).abs() < 1e-6, "{} vs {}", part(&d), g.l1 * q / 2.0);
+        }
+    }
+
+    #[test]
+    fn robust_validation_rejects_each_setting_out_of_its_range() {
+        let ok = params(Law::RrnnSmc, false, 1e-3);
+        let bad: [fn(&mut AxisRobust<f64>); 6] = [
+            |r| r.leakage.sigma_per_s = -0.1,
+            |r| r.leakage.e_sigma = f64::NAN,
+            |r| r.dead_zone_rad_s = -1.0,
+            |r| r.projection_band = 0.6,
+            |r| (r.phi_bound, r.projection_band) = (Bound::Project, 0.0),
+            |r| (r.delta_bound, r.projection_band) = (Bound::Project, f64::INFINITY),
+        ];
+        for (k, f) in bad.iter().enumerate() {
+            let mut p = ok;
+            f(&mut p.robust);
+            assert!(p.validate().is_err(), "case {k} must be rejected");
+        }
+        let mut p = ok;
+        p.robust = AxisRobust { phi_bound: Bound::Project, projection_band: 0.5, ..AxisRobust::OFF };
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn the_robust_path_runs_in_f32_and_casts_keep_its_settings() {
+        let rb = AxisRobust {
+            leakage: Leakage { sigma_per_s: 0.5, e_sigma: 0.25 },
+            dead_zone_rad_s: 0.75,
+            saturation: SaturationRule::Conditional,
+            phi_bound: Bound::Project,
+            h_bound: Bound::Off,
+            r_bound: Bound::Project,
+            delta_bound: Bound::Clamp,
+            projection_band: 0.125,
+        };
+        let p = robust(params(Law::RrnnSmc, false, 1e-3), rb);
+        assert_eq!(p.cast::<f32>().cast::<f64>().robust, rb);
+        let pf = p.cast::<f32>();
+        pf.validate().unwrap();
+        let (mut c, mut cf) = (RrnnSmc::<f64, 10>::with_network(p, lively_network()), RrnnSmc::<f32, 10>::new(pf));
+        for k in 0..100 {
+            let (r, m) = sine_sample(k, p.dt_s);
+            let rf =
+                AxisReference { angle_rad: r.angle_rad as f32, rate_rad_s: r.rate_rad_s as f32, accel_rad_s2: 0.0 };
+            let (u, _) = cf.update(&rf, &AxisMeasurement { angle_rad: m.angle_rad as f32, rate_rad_s: None });
+            assert!(u.is_finite() && cf.network().is_finite());
+            c.update(&r, &m);
+        }
     }
 }

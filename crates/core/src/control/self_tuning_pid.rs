@@ -47,6 +47,29 @@
 //! operating point) or, with `bias_per_reference`, scheduled on the
 //! reference: `U₀(r) = s · r`.
 //!
+//! **Robust modifications** ([`GainRobust`], [`super::robust`],
+//! docs/robust-adaptation.md), all off by default so the default is the
+//! paper's law on its own code path. With them the gain step is
+//!
+//! ```text
+//! m²  = 1 + γ_n J² (x_p² + x_i² + x_d²)                   normalized gradient
+//! ρ   = 1/(1 + T (σ + σ_e |e|))                           σ- and e-modification
+//! K_X⁺ = bound(K_X(0) + (K_X − K_X(0)) ρ,  ρ η_X f(e; d₀) J x_X / m²)
+//! ```
+//!
+//! towards the designed (initial) gains K_X(0), with the dead zone f on e
+//! and K_X kept in [0, K_max,X] (K_max,X = `gain_max_ratio` · K_X(0), no upper
+//! end when the ratio is 0) by a clamp (the default; K ≥ 0 alone is the
+//! code's historical clamp), the smooth projection or nothing. The regressor
+//! of the gain law is ∂ỹ/∂K_X = J x_X, so m² is I&S's normalization
+//! 1 + γ_n ‖φ‖² and each step is at most η_X |e| / (2√γ_n) whatever J and x.
+//! Under the saturation rule, while the last command U(k−1) was at an end
+//! of the span the step is held (`Freeze`), or held while it pushes U
+//! further into that end (`Conditional`; the step moves the next increment
+//! by Σ ΔK_X x_X, and U by that times ±1 for the action). The incremental
+//! PID's stored u(k) is already clamped to the span (its integral cannot
+//! wind up); the identifier keeps learning (U(k−1) is what was applied).
+//!
 //! **Non-finite input.** A non-finite reference or measurement is rejected
 //! for that sample: the previous command is returned, no state changes, and
 //! the rejection is counted. An adaptation step that would make a gain or
@@ -79,7 +102,8 @@
 //! assert!((y - 1.0).abs() < 1e-6);
 //! ```
 
-use super::pid::{IncrementalPid, PidGains};
+use super::pid::{IncrementalPid, PidGains, PidTerms};
+use super::robust::{bounded, dead_zone, hold, leak, normalization, Bound, Leakage, SaturationRule};
 use super::Controller;
 use crate::filter::{LowPass, LowPassParams};
 use crate::nn::rbf::{Rbf, RbfIdentifier, RbfIdentifierParams};
@@ -156,6 +180,95 @@ pub struct SelfTuningPidParams<R> {
     pub output_min: R,
     /// Highest command (e.g. the DAC's 10 V).
     pub output_max: R,
+    /// The robust modifications of the gain law (module docs):
+    /// [`GainRobust::OFF`] by default, the paper's law.
+    pub robust: GainRobust<R>,
+}
+
+/// The robust modifications of the self-tuning gain law (module docs,
+/// docs/robust-adaptation.md). [`GainRobust::OFF`] is the paper's law with
+/// the code's clamp K ≥ 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GainRobust<R> {
+    /// σ- and e-modification of each gain towards its designed (initial)
+    /// value: ℓ = σ + σ_e |e| (σ_e per measurement unit of |e|).
+    pub leakage: Leakage<R>,
+    /// d₀, the dead zone on e (measurement units); 0: off. By rule from the
+    /// sensor ([`super::robust::dead_zone_width`]).
+    pub dead_zone: R,
+    /// What the gain law does while the last command was at an end of the
+    /// span.
+    pub saturation: SaturationRule,
+    /// γ_n of the normalized step (1/(measurement² per command unit)²);
+    /// 0: off.
+    pub normalization: R,
+    /// How K_X ∈ [0, K_max,X] is kept.
+    pub gain_bound: Bound,
+    /// K_max,X / K_X(0); 0: no upper end.
+    pub gain_max_ratio: R,
+    /// The projection's band as a fraction of K_X(0), in (0, 0.5]
+    /// (a gain whose K_X(0) is 0 is clamped).
+    pub projection_band: R,
+}
+
+impl<R: Real> GainRobust<R> {
+    /// Everything off: the paper's law, K ≥ 0.
+    pub const OFF: Self = Self {
+        leakage: Leakage::OFF,
+        dead_zone: R::ZERO,
+        saturation: SaturationRule::Ignore,
+        normalization: R::ZERO,
+        gain_bound: Bound::Clamp,
+        gain_max_ratio: R::ZERO,
+        projection_band: R::ZERO,
+    };
+
+    /// True when the gain law is the paper's (the band matters only to a
+    /// projection).
+    pub fn is_off(&self) -> bool {
+        self.leakage.is_off()
+            && self.dead_zone == R::ZERO
+            && self.saturation == SaturationRule::Ignore
+            && self.normalization == R::ZERO
+            && self.gain_bound == Bound::Clamp
+            && self.gain_max_ratio == R::ZERO
+    }
+
+    /// The same settings in another float type.
+    pub fn cast<S: Real>(&self) -> GainRobust<S> {
+        let c = |v: R| S::from_f64(v.to_f64());
+        GainRobust {
+            leakage: self.leakage.cast(),
+            dead_zone: c(self.dead_zone),
+            saturation: self.saturation,
+            normalization: c(self.normalization),
+            gain_bound: self.gain_bound,
+            gain_max_ratio: c(self.gain_max_ratio),
+            projection_band: c(self.projection_band),
+        }
+    }
+
+    /// Rates, the dead zone and γ_n ≥ 0; the ratio 0 or ≥ 1 (the designed
+    /// gains inside the set); a band in (0, 0.5] when the bound projects.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let big = R::from_f64(1e9);
+        self.leakage.validate("robust.sigma_per_s", "robust.e_sigma")?;
+        check_range("robust.dead_zone", self.dead_zone, R::ZERO, big)?;
+        check_range("robust.normalization", self.normalization, R::ZERO, big)?;
+        check_range("robust.gain_max_ratio", self.gain_max_ratio, R::ZERO, big)?;
+        if self.gain_max_ratio != R::ZERO && self.gain_max_ratio < R::ONE {
+            return Err(ParamError::OutOfRange("robust.gain_max_ratio"));
+        }
+        let lo = if self.gain_bound == Bound::Project { R::from_f64(1e-6) } else { R::ZERO };
+        check_range("robust.projection_band", self.projection_band, lo, R::HALF)
+    }
+}
+
+impl<R: Real> Default for GainRobust<R> {
+    /// [`GainRobust::OFF`].
+    fn default() -> Self {
+        Self::OFF
+    }
 }
 
 /// Paper B's designed baseline gains at 4 mm (V/mm, per sample): the
@@ -190,6 +303,7 @@ impl<R: Real> SelfTuningPidParams<R> {
             bias_per_reference: None,
             output_min: R::ZERO,
             output_max: f(10.0),
+            robust: GainRobust::OFF,
         }
     }
 
@@ -238,6 +352,7 @@ impl<R: Real> SelfTuningPidParams<R> {
             bias_per_reference: self.bias_per_reference.map(c),
             output_min: c(self.output_min),
             output_max: c(self.output_max),
+            robust: self.robust.cast(),
         }
     }
 
@@ -273,7 +388,7 @@ impl<R: Real> SelfTuningPidParams<R> {
         if let Some(s) = self.bias_per_reference {
             check_range("bias_per_reference", s, -big, big)?;
         }
-        Ok(())
+        self.robust.validate()
     }
 
     fn low_pass(&self, cutoff_hz: R) -> LowPassParams<R> {
@@ -337,6 +452,8 @@ pub struct SelfTuningPid<R: Real> {
     started: bool,
     rejected: u32,
     last: SelfTuningPidDiagnostics<R>,
+    /// The robust modifications are all off: the paper's law's own path.
+    paper: bool,
 }
 
 impl<R: Real> SelfTuningPid<R> {
@@ -355,6 +472,7 @@ impl<R: Real> SelfTuningPid<R> {
             started: false,
             rejected: 0,
             last: SelfTuningPidDiagnostics { gains: params.gains, ..Default::default() },
+            paper: params.robust.is_off(),
         }
     }
 
@@ -397,6 +515,10 @@ impl<R: Real> SelfTuningPid<R> {
             return (R::ZERO, step.error);
         }
         let x = self.pid.terms(e);
+        if !self.paper {
+            self.robust_gain_step(t, e, jac, x);
+            return (jac, step.error);
+        }
         let g = PidGains {
             kp: (self.gains.kp + t.eta_p * e * jac * x.xp).max(R::ZERO),
             ki: (self.gains.ki + t.eta_i * e * jac * x.xi).max(R::ZERO),
@@ -406,6 +528,44 @@ impl<R: Real> SelfTuningPid<R> {
             self.gains = g;
         }
         (jac, step.error)
+    }
+}
+
+impl<R: Real> SelfTuningPid<R> {
+    /// The gain step with the robust modifications (module docs).
+    #[inline(never)]
+    fn robust_gain_step(&mut self, t: GainTuning<R>, e: R, jac: R, x: PidTerms<R>) {
+        let p = &self.params;
+        let rb = p.robust;
+        let m = normalization(rb.normalization, jac.sq() * (x.xp.sq() + x.xi.sq() + x.xd.sq()));
+        let rho = rb.leakage.factor(p.dt_s, e);
+        // The paper's step η f(e; d₀) J x in its order of operations, times
+        // 1/m² and ρ: with everything neutral the path is the paper's law
+        // bit for bit.
+        let ed = dead_zone(e, rb.dead_zone);
+        let c = m * rho;
+        let steps = [t.eta_p * ed * jac * x.xp * c, t.eta_i * ed * jac * x.xi * c, t.eta_d * ed * jac * x.xd * c];
+        let action = match p.action {
+            Action::Direct => R::ONE,
+            Action::Reverse => -R::ONE,
+        };
+        let push = action * (steps[0] * x.xp + steps[1] * x.xi + steps[2] * x.xd);
+        let (lo, hi) = (p.output_min, p.output_max);
+        if hold(rb.saturation, self.last_output >= hi, self.last_output <= lo, push) {
+            return;
+        }
+        let k0 = [p.gains.kp, p.gains.ki, p.gains.kd];
+        let k = [self.gains.kp, self.gains.ki, self.gains.kd];
+        let next: [R; 3] = core::array::from_fn(|j| {
+            let top = if rb.gain_max_ratio > R::ZERO { rb.gain_max_ratio * k0[j] } else { R::from_f64(f64::INFINITY) };
+            let band = rb.projection_band * k0[j];
+            let bound = if rb.gain_bound == Bound::Project && band <= R::ZERO { Bound::Clamp } else { rb.gain_bound };
+            let kl = if rb.leakage.is_off() { k[j] } else { leak(k[j], k0[j], rho) };
+            bounded(bound, kl, steps[j], R::ZERO, top, band)
+        });
+        if next.iter().all(|v| v.is_finite()) {
+            self.gains = PidGains { kp: next[0], ki: next[1], kd: next[2] };
+        }
     }
 }
 
@@ -486,6 +646,7 @@ impl<R: Real> Controller<R> for SelfTuningPid<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::robust::normalized_step_bound;
 
     /// y(k+1) = a y(k) + b U(k): a sampled first-order plant.
     fn first_order(p: SelfTuningPidParams<f64>, a: f64, b: f64, r: f64, n: usize) -> (f64, SelfTuningPid<f64>) {
@@ -894,6 +1055,372 @@ mod tests {
             let mut p = ok;
             f(&mut p);
             assert!(p.validate().is_err(), "case {k} must be rejected");
+        }
+    }
+
+    // ---- The robust modifications (issue 26, docs/robust-adaptation.md) ----
+
+    /// Runs `p` (direct action) on y(k+1) = 0.9 y + 0.1 U with the reference
+    /// `r(k)`; calls `each(k, gains before, diagnostics, controller)`.
+    fn linear_run(
+        p: SelfTuningPidParams<f64>,
+        n: usize,
+        r: impl Fn(usize, f64) -> f64,
+        mut each: impl FnMut(usize, PidGains<f64>, &SelfTuningPidDiagnostics<f64>, &SelfTuningPid<f64>),
+    ) {
+        let mut c = SelfTuningPid::new(p);
+        let mut y = 0.0;
+        for k in 0..n {
+            let before = c.gains();
+            let (u, d) = c.update(&r(k, y), &y);
+            let d = *d;
+            each(k, before, &d, &c);
+            y = 0.9 * y + 0.1 * u;
+        }
+    }
+
+    fn square(k: usize, _y: f64) -> f64 {
+        if (k / 20) & 1 == 0 {
+            1.0
+        } else {
+            0.4
+        }
+    }
+
+    fn with(p: SelfTuningPidParams<f64>, rb: GainRobust<f64>) -> SelfTuningPidParams<f64> {
+        let q = SelfTuningPidParams { robust: rb, ..p };
+        q.validate().unwrap();
+        q
+    }
+
+    fn gains_of(g: PidGains<f64>) -> [f64; 3] {
+        [g.kp, g.ki, g.kd]
+    }
+
+    const ETA: GainTuning<f64> = GainTuning { eta_p: 0.3, eta_i: 0.05, eta_d: 0.7 };
+
+    #[test]
+    fn the_default_gain_law_is_the_papers_with_every_modification_off() {
+        let p = SelfTuningPidParams::<f64>::paper_b();
+        assert_eq!(p.robust, GainRobust::OFF);
+        assert!(p.robust.is_off() && SelfTuningPid::new(p).paper);
+        let on: [fn(&mut GainRobust<f64>); 7] = [
+            |r| r.leakage.sigma_per_s = 0.1,
+            |r| r.leakage.e_sigma = 0.1,
+            |r| r.dead_zone = 0.1,
+            |r| r.saturation = SaturationRule::Conditional,
+            |r| r.normalization = 1.0,
+            |r| r.gain_bound = Bound::Off,
+            |r| r.gain_max_ratio = 2.0,
+        ];
+        for (k, f) in on.iter().enumerate() {
+            let mut rb = GainRobust::OFF;
+            f(&mut rb);
+            assert!(!rb.is_off(), "setting {k}");
+        }
+    }
+
+    #[test]
+    fn with_every_modification_neutral_the_robust_gain_step_is_the_papers_bit_for_bit() {
+        let p = tuned_linear(ETA);
+        let neutral = [
+            GainRobust { saturation: SaturationRule::Freeze, ..GainRobust::OFF },
+            GainRobust { gain_bound: Bound::Project, projection_band: 0.1, ..GainRobust::OFF },
+        ];
+        for rb in neutral {
+            let q = with(p, rb);
+            let mut paper = [[0u64; 3]; 300];
+            linear_run(p, 300, square, |k, _, d, _| paper[k] = gains_of(d.gains).map(f64::to_bits));
+            let mut moved = false;
+            linear_run(q, 300, square, |k, _, d, c| {
+                assert!(!c.paper);
+                assert!(d.output_in_span(-10.0, 10.0), "the comparison needs an unsaturated run");
+                let g = gains_of(d.gains);
+                // Inside the projection's inner set (f ≤ 0): the operator is the identity.
+                assert!(g.iter().zip(gains_of(p.gains)).all(|(k, k0)| *k >= 0.1 * k0), "k={k}: {g:?}");
+                assert_eq!(g.map(f64::to_bits), paper[k], "{rb:?} k={k}");
+                moved |= g != gains_of(p.gains);
+            });
+            assert!(moved, "the law must move the gains");
+        }
+    }
+
+    impl SelfTuningPidDiagnostics<f64> {
+        /// The command, rebuilt from u (direct action, no filters, bias 0),
+        /// strictly inside the span.
+        fn output_in_span(&self, lo: f64, hi: f64) -> bool {
+            self.u_filtered > lo && self.u_filtered < hi
+        }
+    }
+
+    /// How close the sampled leak's rate comes to σ (module robust: σT/2).
+    const LEAK_RATE_TOLERANCE: f64 = 1e-2;
+
+    #[test]
+    fn sigma_modification_returns_each_gain_to_its_designed_value_at_the_rate_sigma() {
+        let sigma = 3.0;
+        let p = tuned_linear(ETA);
+        let q = with(p, GainRobust { leakage: Leakage { sigma_per_s: sigma, e_sigma: 0.0 }, ..GainRobust::OFF });
+        let (k0, n, moving) = (gains_of(p.gains), 400, 200);
+        let (mut at_switch, mut end) = ([0.0; 3], [0.0; 3]);
+        // 200 samples of the square wave move the gains; then r = y: e = 0
+        // exactly, no gradient, only the leak.
+        linear_run(
+            q,
+            moving + n,
+            |k, y| if k < moving { square(k, y) } else { y },
+            |k, _, d, _| {
+                if k == moving - 1 {
+                    at_switch = gains_of(d.gains);
+                }
+                if k >= moving {
+                    assert_eq!(d.error, 0.0);
+                }
+                end = gains_of(d.gains);
+            },
+        );
+        let want = (1.0 + sigma * q.dt_s).powi(-(n as i32));
+        for j in 0..3 {
+            let d0 = at_switch[j] - k0[j];
+            assert!(d0.abs() > 1e-4, "gain {j} did not move");
+            let ratio = (end[j] - k0[j]) / d0;
+            assert!((ratio - want).abs() < 1e-9, "gain {j}: {ratio} vs {want}");
+            let rate = -ratio.ln() / (n as f64 * q.dt_s);
+            assert!((rate / sigma - 1.0).abs() < LEAK_RATE_TOLERANCE, "gain {j}: rate {rate}");
+        }
+    }
+
+    #[test]
+    fn e_modification_scales_the_first_step_by_one_over_one_plus_t_sigma_e_e_and_never_leaks_at_zero_error() {
+        let e_sigma = 200.0;
+        let p = tuned_linear(ETA);
+        let q = with(p, GainRobust { leakage: Leakage { sigma_per_s: 0.0, e_sigma }, ..GainRobust::OFF });
+        let k0 = gains_of(p.gains);
+        // The first sample whose step is not zero: the same history in both.
+        let mut paper = None;
+        linear_run(p, 50, square, |k, _, d, _| {
+            if paper.is_none() && gains_of(d.gains) != k0 {
+                paper = Some((k, gains_of(d.gains), d.error));
+            }
+        });
+        let (k1, g_paper, e) = paper.expect("the law moves the gains");
+        let mut emod = [0.0; 3];
+        linear_run(q, k1 + 1, square, |k, _, d, _| {
+            if k == k1 {
+                emod = gains_of(d.gains);
+            }
+        });
+        let rho = 1.0 / (1.0 + q.dt_s * e_sigma * f64::abs(e));
+        for j in 0..3 {
+            let step = g_paper[j] - k0[j];
+            if step.abs() > 1e-9 {
+                assert!(((emod[j] - k0[j]) / step - rho).abs() < 1e-9, "gain {j}");
+            }
+        }
+        // At e = 0, nothing leaks.
+        let mut held = None;
+        linear_run(
+            q,
+            300,
+            |k, y| if k < 100 { square(k, y) } else { y },
+            |k, _, d, _| {
+                if k == 100 {
+                    held = Some(d.gains);
+                }
+                if k > 100 {
+                    assert_eq!(Some(d.gains), held, "k={k}");
+                }
+            },
+        );
+        assert_ne!(held.map(gains_of), Some(k0));
+    }
+
+    #[test]
+    fn nothing_moves_inside_the_dead_zone_and_outside_it_only_the_excess_drives() {
+        let p = tuned_linear(ETA);
+        let q = with(p, GainRobust { dead_zone: 2.0, ..GainRobust::OFF });
+        let mut paper_moved = false;
+        linear_run(p, 300, square, |_, _, d, _| paper_moved |= d.gains != p.gains);
+        assert!(paper_moved);
+        linear_run(q, 300, square, |k, _, d, _| {
+            assert!(d.error.abs() < 2.0, "the run must stay in the zone");
+            assert_eq!(d.gains, p.gains, "k={k}: a gain moved inside the dead zone");
+        });
+        // Outside: the first step is the paper's times (|e| − d₀)/|e|.
+        let d0 = 0.2;
+        let q = with(p, GainRobust { dead_zone: d0, ..GainRobust::OFF });
+        let k0 = gains_of(p.gains);
+        let mut first = None;
+        linear_run(p, 50, square, |k, _, d, _| {
+            if first.is_none() && d.gains != p.gains {
+                first = Some((k, gains_of(d.gains), d.error));
+            }
+        });
+        let (k1, g_paper, e) = first.unwrap();
+        assert!(e.abs() > d0);
+        linear_run(q, k1 + 1, square, |k, _, d, _| {
+            if k == k1 {
+                for j in 0..3 {
+                    let step = g_paper[j] - k0[j];
+                    if step.abs() > 1e-9 {
+                        let ratio = (d.gains_array()[j] - k0[j]) / step;
+                        assert!((ratio - (e.abs() - d0) / e.abs()).abs() < 1e-9, "gain {j}: {ratio}");
+                    }
+                }
+            }
+        });
+    }
+
+    impl SelfTuningPidDiagnostics<f64> {
+        fn gains_array(&self) -> [f64; 3] {
+            gains_of(self.gains)
+        }
+    }
+
+    #[test]
+    fn nothing_adapts_while_saturated_under_freeze_and_conditional_holds_only_steps_that_push_further() {
+        // A span of ±1.2 for the square wave 1 ↔ 0.4 on a unit-gain plant:
+        // the command saturates at the wave's edges, with steps of either
+        // sign (the identified J changes sign while it learns).
+        let p = SelfTuningPidParams { output_min: -1.2, output_max: 1.2, ..tuned_linear(ETA) };
+        let r = square;
+        for rule in [SaturationRule::Ignore, SaturationRule::Freeze, SaturationRule::Conditional] {
+            let q = with(p, GainRobust { saturation: rule, ..GainRobust::OFF });
+            let (mut last_out, mut seen) = (0.0, [0usize; 3]);
+            let mut c = SelfTuningPid::new(q);
+            let mut y = 0.0;
+            for k in 0..1000 {
+                let before = c.gains();
+                let (u, d) = c.update(&r(k, y), &y);
+                let d = *d;
+                let saturated = last_out >= 1.2 || last_out <= -1.2;
+                // The step's push on U (direct action) has the sign of e J.
+                let pushes_further =
+                    (last_out >= 1.2 && d.error * d.jacobian > 0.0) || (last_out <= -1.2 && d.error * d.jacobian < 0.0);
+                let held = match rule {
+                    SaturationRule::Ignore => false,
+                    SaturationRule::Freeze => saturated,
+                    SaturationRule::Conditional => pushes_further,
+                };
+                if held {
+                    assert_eq!(d.gains, before, "{rule:?} k={k}: moved while saturated");
+                    seen[0] += 1;
+                } else if saturated && d.error * d.jacobian != 0.0 {
+                    assert_ne!(d.gains, before, "{rule:?} k={k}: must adapt");
+                    seen[1 + pushes_further as usize] += 1;
+                }
+                last_out = u;
+                y = 0.9 * y + 0.1 * u;
+            }
+            // Each case happened: saturated samples that adapt (Ignore), that
+            // are held (Freeze), and both kinds under Conditional.
+            match rule {
+                SaturationRule::Ignore => assert!(seen[0] == 0 && seen[1] + seen[2] > 0, "{seen:?}"),
+                SaturationRule::Freeze => assert!(seen[0] > 0 && seen[1] + seen[2] == 0, "{seen:?}"),
+                SaturationRule::Conditional => assert!(seen[0] > 0 && seen[1] > 0 && seen[2] == 0, "{seen:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_normalized_step_is_bounded_by_eta_e_over_two_root_gamma_for_any_jacobian_and_terms() {
+        // Errors and terms of order 10 (a square wave of 10 ↔ 4): the
+        // paper's step is η e J x with |J x| up to order 1.
+        let p = SelfTuningPidParams { output_min: -100.0, output_max: 100.0, ..tuned_linear(ETA) };
+        let gamma_n = 1e4;
+        let q = with(p, GainRobust { normalization: gamma_n, ..GainRobust::OFF });
+        let etas = [ETA.eta_p, ETA.eta_i, ETA.eta_d];
+        let big_r = |k: usize, y: f64| 10.0 * square(k, y);
+        let mut checked = 0;
+        linear_run(q, 400, big_r, |k, before, d, _| {
+            for (j, eta) in etas.iter().enumerate() {
+                let step = (d.gains_array()[j] - gains_of(before)[j]).abs();
+                let bound = normalized_step_bound(*eta, d.error, gamma_n);
+                assert!(step <= bound * (1.0 + 1e-12), "k={k} gain {j}: {step} > {bound}");
+                checked += (step > 0.0) as usize;
+            }
+        });
+        assert!(checked > 100);
+        // Unnormalized, the same run steps far beyond it.
+        let mut beyond = false;
+        linear_run(p, 400, big_r, |_, before, d, _| {
+            for (j, eta) in etas.iter().enumerate() {
+                let step = (d.gains_array()[j] - gains_of(before)[j]).abs();
+                beyond |= step > 10.0 * normalized_step_bound(*eta, d.error, gamma_n);
+            }
+        });
+        assert!(beyond, "the test needs steps the normalization bounds");
+    }
+
+    #[test]
+    fn projected_gains_never_leave_zero_to_the_ratio_times_their_design_and_the_clamp_reaches_its_end() {
+        let p = SelfTuningPidParams { output_min: -100.0, output_max: 100.0, ..tuned_linear(ETA) };
+        let k0 = gains_of(p.gains);
+        for bound in [Bound::Project, Bound::Clamp] {
+            let q =
+                with(p, GainRobust { gain_bound: bound, gain_max_ratio: 2.0, projection_band: 0.1, ..GainRobust::OFF });
+            let mut in_band = false;
+            let mut at_top = false;
+            linear_run(
+                q,
+                400,
+                |k, y| 10.0 * square(k, y),
+                |k, _, d, _| {
+                    for (j, g) in d.gains_array().iter().enumerate() {
+                        assert!((0.0..=2.0 * k0[j]).contains(g), "{bound:?} k={k} gain {j}: {g}");
+                        in_band |= *g > 1.8 * k0[j] || *g < 0.2 * k0[j];
+                        at_top |= *g == 2.0 * k0[j];
+                    }
+                },
+            );
+            assert!(in_band, "{bound:?}: the bound must be reached");
+            if bound == Bound::Clamp {
+                assert!(at_top, "the clamp holds a gain at its end");
+            }
+        }
+    }
+
+    #[test]
+    fn robust_gain_validation_rejects_each_setting_out_of_its_range() {
+        let ok = SelfTuningPidParams::<f64>::paper_b();
+        let bad: [fn(&mut GainRobust<f64>); 7] = [
+            |r| r.leakage.sigma_per_s = -1.0,
+            |r| r.leakage.e_sigma = f64::INFINITY,
+            |r| r.dead_zone = -0.1,
+            |r| r.normalization = f64::NAN,
+            |r| r.gain_max_ratio = 0.5,
+            |r| r.projection_band = 0.7,
+            |r| (r.gain_bound, r.projection_band) = (Bound::Project, 0.0),
+        ];
+        for (k, f) in bad.iter().enumerate() {
+            let mut p = ok;
+            f(&mut p.robust);
+            assert!(p.validate().is_err(), "case {k} must be rejected");
+        }
+        let mut p = ok;
+        p.robust =
+            GainRobust { gain_max_ratio: 1.0, gain_bound: Bound::Project, projection_band: 0.5, ..GainRobust::OFF };
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn the_robust_gain_step_runs_in_f32_and_casts_keep_its_settings() {
+        let rb = GainRobust {
+            leakage: Leakage { sigma_per_s: 0.5, e_sigma: 0.25 },
+            dead_zone: 0.0078125,
+            saturation: SaturationRule::Freeze,
+            normalization: 2.0,
+            gain_bound: Bound::Project,
+            gain_max_ratio: 3.0,
+            projection_band: 0.125,
+        };
+        let p = with(SelfTuningPidParams::paper_b(), rb);
+        assert_eq!(p.cast::<f32>().cast::<f64>().robust, rb);
+        let mut c = SelfTuningPid::new(p.cast::<f32>());
+        for k in 0..200 {
+            let y = 4.0 + 0.3 * (k as f32 * 0.1).sin();
+            let (u, d) = c.update(&4.0, &y);
+            assert!(u.is_finite() && d.gains.kp.is_finite() && d.gains.kp >= 0.0);
         }
     }
 }

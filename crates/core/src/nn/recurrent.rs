@@ -125,8 +125,9 @@ impl<R: Real, const M: usize, const K: usize> RecurrentGaussian<R, M, K> {
 
     /// True when every parameter and the state are finite. Branch-free:
     /// every value is read (the RRNN controller checks each candidate
-    /// step with it before committing the step).
-    #[inline]
+    /// step with it before committing the step; always inlined, so that
+    /// the candidate network stays where the update built it).
+    #[inline(always)]
     pub fn is_finite(&self) -> bool {
         let all = |v: &[R]| v.iter().fold(true, |ok, x| ok & x.is_finite());
         all(&self.weights)

@@ -613,6 +613,7 @@ impl MaglevScenario {
             bias_per_reference: c.bias_scheduled.then_some(slope),
             output_min: self.actuator.dac_min_v,
             output_max: self.actuator.dac_max_v,
+            robust: neuroctl_core::control::self_tuning_pid::GainRobust::OFF,
         }
     }
 

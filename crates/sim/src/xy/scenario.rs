@@ -754,6 +754,7 @@ impl XyScenario {
             model_feedforward: c.model_feedforward,
             a_n: nominal.a_n(),
             b_n: nominal.b_n(),
+            robust: neuroctl_core::control::rrnn_smc::AxisRobust::OFF,
         }
     }
 
