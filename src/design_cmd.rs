@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Context};
-use neuroctl_sim::linear::LinearizeError;
+use neuroctl_analysis::linear::LinearizeError;
 use neuroctl_sim::Scenario;
 
 use crate::{bad_input, internal, Failure};
@@ -21,7 +21,7 @@ pub struct DesignArgs {
 
 pub fn run(a: DesignArgs) -> Result<u8, Failure> {
     let ov = crate::parse_overrides(&a.set)?;
-    let s = neuroctl_sim::load(&a.scenario, &ov).map_err(bad_input)?;
+    let s = neuroctl_systems::load(&a.scenario, &ov).map_err(bad_input)?;
     let no_analysis = || {
         bad_input(anyhow!("`design` has no analysis for {} scenarios yet; `{}` is one", s.system().name, a.scenario))
     };
