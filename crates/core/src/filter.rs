@@ -75,6 +75,35 @@ impl<R: Real> LowPassParams<R> {
     }
 }
 
+/// The longest impulse response [`LowPassParams::impulse_norms`] sums (samples).
+pub const IMPULSE_NORMS_MAX_SAMPLES: usize = 1_000_000;
+
+impl<R: Real> LowPassParams<R> {
+    /// ‖h‖₁ and ‖h‖₂ of the filter's impulse response (the inputs of the
+    /// dead-zone rule, [`crate::control::robust::dead_zone_width`]), by
+    /// running the filter on an impulse until the tail is below 10⁻¹² of
+    /// the first sample (at most [`IMPULSE_NORMS_MAX_SAMPLES`]). For eq.
+    /// (41), h_0 = b, h_k = b (1 − a)(−a)^(k−1): ‖h‖₁ = 1 when the pole −a
+    /// is ≥ 0 (pT ≤ 2: f_c ≤ 1/(πT) unwarped, 318 Hz at 1 kHz) and
+    /// ‖h‖₂² = 2b²/(1 + a). Needs `validate()` to pass.
+    pub fn impulse_norms(&self) -> crate::control::robust::ErrorGains<R> {
+        let mut f = LowPass::new(self);
+        let (mut l1, mut l2_sq, mut first) = (R::ZERO, R::ZERO, R::ZERO);
+        let tiny = R::from_f64(1e-12);
+        for k in 0..IMPULSE_NORMS_MAX_SAMPLES {
+            let h = f.update(if k == 0 { R::ONE } else { R::ZERO });
+            if k == 0 {
+                first = h.abs();
+            } else if h.abs() <= tiny * first {
+                break;
+            }
+            l1 += h.abs();
+            l2_sq += h.sq();
+        }
+        crate::control::robust::ErrorGains { l1, l2: l2_sq.sqrt() }
+    }
+}
+
 /// The discrete low-pass filter of eq. (41).
 #[derive(Debug, Clone, Copy)]
 pub struct LowPass<R> {
@@ -288,5 +317,22 @@ mod tests {
         assert!(y.is_finite());
         assert_eq!(lp.update(f64::MAX), y, "S(k) + S(k−1) overflows: rejected");
         assert_eq!(lp.output(), y);
+    }
+
+    #[test]
+    fn impulse_norms_are_the_closed_forms_of_eq_41() {
+        // h_0 = b, h_k = b(1 − a)(−a)^(k−1): ‖h‖₁ = DC gain = 1 for a pole
+        // ≥ 0, ‖h‖₂² = 2b²/(1 + a); above pT = 2 (318 Hz at 1 kHz) the pole
+        // is negative, h alternates and ‖h‖₁ > 1.
+        for (hz, prewarp) in [(300.0, false), (200.0, true), (10.0, false)] {
+            let p = LowPassParams { cutoff_hz: hz, dt_s: 1e-3, prewarp };
+            let pt = p.pt();
+            let (b, a) = (pt / (pt + 2.0), (pt - 2.0) / (pt + 2.0));
+            let g = p.impulse_norms();
+            assert!((g.l1 - 1.0).abs() < 1e-9, "{hz} Hz: ‖h‖₁ {}", g.l1);
+            assert!((g.l2 - (2.0 * b * b / (1.0 + a)).sqrt()).abs() < 1e-9, "{hz} Hz: ‖h‖₂ {}", g.l2);
+        }
+        let fast = LowPassParams { cutoff_hz: 400.0, dt_s: 1e-3, prewarp: false };
+        assert!(fast.impulse_norms().l1 > 1.0 + 1e-3);
     }
 }

@@ -44,6 +44,10 @@ pub static SYSTEM: SystemInfo = SystemInfo {
         ("maglev-positioning", &["rbf-pid", "pid"]),
         ("maglev-sine-1hz", &["rbf-pid", "pid"]),
         ("maglev-sine-10hz", &["rbf-pid", "pid"]),
+        // The long hold and the robust twins (issue 26, docs/robust-adaptation.md).
+        ("maglev-hold-long", &["rbf-pid", "pid"]),
+        ("maglev-hold-long-robust", &["rbf-pid"]),
+        ("maglev-positioning-robust", &["rbf-pid", "pid"]),
     ],
     parse: MaglevScenario::parse,
     quick_overrides,
@@ -56,6 +60,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("maglev-positioning", include_str!("../../../scenarios/maglev-positioning.toml")),
     ("maglev-sine-1hz", include_str!("../../../scenarios/maglev-sine-1hz.toml")),
     ("maglev-sine-10hz", include_str!("../../../scenarios/maglev-sine-10hz.toml")),
+    // The long hold and the robust twins (issue 26, docs/robust-adaptation.md).
+    ("maglev-hold-long", include_str!("../../../scenarios/maglev-hold-long.toml")),
+    ("maglev-hold-long-robust", include_str!("../../../scenarios/maglev-hold-long-robust.toml")),
+    ("maglev-positioning-robust", include_str!("../../../scenarios/maglev-positioning-robust.toml")),
 ];
 
 /// A registry of this system alone: its own built-ins and documents, for
@@ -65,7 +73,7 @@ pub static OWN: Registry = Registry::new(&[&SYSTEM]);
 /// `--quick`: shorter holds and sines; every metric window still exists.
 fn quick_overrides(name: &str) -> &'static [(&'static str, &'static str)] {
     match name {
-        "maglev-positioning" => &[
+        "maglev-positioning" | "maglev-positioning-robust" => &[
             ("reference.positioning.hold_s", "2.2"),
             ("reference.positioning.ramp_s", "0.3"),
             ("reference.positioning.descent_s", "1.0"),
@@ -73,6 +81,14 @@ fn quick_overrides(name: &str) -> &'static [(&'static str, &'static str)] {
             ("sim.duration_s", "19.5"),
         ],
         "maglev-sine-1hz" | "maglev-sine-10hz" => &[("sim.duration_s", "4.0"), ("metrics.settle_s", "1.0")],
+        // The long hold as the quick staircase's: 2.2 s at 4 mm.
+        "maglev-hold-long" | "maglev-hold-long-robust" => &[
+            ("reference.positioning.hold_s", "2.2"),
+            ("reference.positioning.ramp_s", "0.3"),
+            ("reference.positioning.descent_s", "1.0"),
+            ("metrics.settle_window_s", "1.0"),
+            ("sim.duration_s", "4.5"),
+        ],
         _ => &[],
     }
 }
@@ -114,6 +130,10 @@ impl SystemScenario for MaglevScenario {
             "controller.tuning.eta_p",
             "controller.tuning.eta_i",
             "controller.tuning.eta_d",
+            "controller.robust.sigma_per_s",
+            "controller.robust.e_sigma_per_mm_s",
+            "controller.robust.dead_zone_mm",
+            "controller.robust.normalization_v2_mm4",
         ]
     }
     fn design_report(&self) -> Option<String> {

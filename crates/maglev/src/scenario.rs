@@ -18,10 +18,14 @@ use serde::{Deserialize, Serialize};
 
 use super::design::{design, DesignMethod, DesignSpec, LoopModel};
 use neuroctl_core::control::pid::PidGains;
-use neuroctl_core::control::self_tuning_pid::{Action, GainTuning, IdentifierInput, SelfTuningPidParams};
+use neuroctl_core::control::robust::{dead_zone_width, Leakage, Resolution, DEFAULT_PROJECTION_BAND};
+use neuroctl_core::control::self_tuning_pid::{Action, GainRobust, GainTuning, IdentifierInput, SelfTuningPidParams};
+use neuroctl_core::filter::LowPassParams;
 use neuroctl_core::nn::rbf::{Rbf, RbfIdentifierParams};
+use neuroctl_core::plants::maglev::sensor::{gap_slope_mm_per_volt, volts_from_gap_mm};
 use neuroctl_core::plants::maglev::{ForceModel, MaglevParams};
 use neuroctl_sim::error::Invalid;
+use neuroctl_sim::robust::{BoundSetting, SaturationSetting};
 use neuroctl_sim::scenario::{Deser, Meta, SimConfig, SimDefaults, Source};
 use neuroctl_sim::system::Scenario;
 
@@ -386,10 +390,82 @@ pub struct MaglevControllerConfig {
     pub identifier: IdentifierConfig,
     /// Open loop.
     pub constant: ConstantConfig,
+    /// The robust modifications of the gain law (rbf-pid,
+    /// docs/robust-adaptation.md); all off by default.
+    pub robust: MaglevRobustConfig,
+}
+
+/// `[controller.robust]` for paper B: the robust modifications of the RBF
+/// gain law (`neuroctl_core::control::self_tuning_pid::GainRobust`), all
+/// off by default (the paper's law).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaglevRobustConfig {
+    /// σ-modification as a multiple of its rule (1: the rule, 0: off): each
+    /// gain returns to its designed value at σ under zero error;
+    /// `sigma_per_s` overrides it.
+    pub sigma: f64,
+    /// σ (1/s); when not given, `sigma` times the rule
+    /// ([`MaglevScenario::sigma_rule_per_s`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_per_s: Option<f64>,
+    /// e-modification as a multiple of its rule (1: the rule, 0: off): a
+    /// leak of σ_e |e|; `e_sigma_per_mm_s` overrides it.
+    pub e_sigma: f64,
+    /// σ_e (1/(s·mm)); when not given, `e_sigma` times the rule (σ's rule
+    /// over the dead-zone rule's d₀).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_sigma_per_mm_s: Option<f64>,
+    /// The dead zone on e as a multiple of the resolution rule (1: the rule,
+    /// 0: off); `dead_zone_mm` overrides it.
+    pub dead_zone: f64,
+    /// d₀ (mm); when not given, `dead_zone` times the rule
+    /// ([`MaglevScenario::dead_zone_rule_mm`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dead_zone_mm: Option<f64>,
+    /// What the gain law does while the DAC is at an end of its span.
+    pub saturation: SaturationSetting,
+    /// The normalized step as a multiple of its rule (1: the rule, 0: off);
+    /// `normalization_v2_mm4` overrides it.
+    pub normalization: f64,
+    /// γ_n (V²/mm⁴): the step over 1 + γ_n J²‖x‖²; when not given,
+    /// `normalization` times the rule ([`MaglevScenario::normalization_rule`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normalization_v2_mm4: Option<f64>,
+    /// How each gain is kept in [0, `gain_max_ratio` · k_X(0)].
+    pub gain_bound: BoundSetting,
+    /// The upper end of each gain over its designed value (0: none, else ≥ 1).
+    pub gain_max_ratio: f64,
+    /// The projection's band, a fraction of each designed gain.
+    pub projection_band: f64,
+}
+
+impl Default for MaglevRobustConfig {
+    fn default() -> Self {
+        Self {
+            sigma: 0.0,
+            sigma_per_s: None,
+            e_sigma: 0.0,
+            e_sigma_per_mm_s: None,
+            dead_zone: 0.0,
+            dead_zone_mm: None,
+            saturation: SaturationSetting::Ignore,
+            normalization: 0.0,
+            normalization_v2_mm4: None,
+            gain_bound: BoundSetting::Clamp,
+            gain_max_ratio: 0.0,
+            projection_band: DEFAULT_PROJECTION_BAND,
+        }
+    }
 }
 
 /// The nominal-gap design point.
 pub const NOMINAL_GAP_MM: f64 = 4.0;
+
+/// How many times slower than the closed loop's slowest mode the gain law
+/// may adapt at most, and the leak below that (docs/robust-adaptation.md):
+/// one decade each, the usual separation of time scales.
+pub const ADAPTATION_TIME_SCALE_RATIO: f64 = 10.0;
 
 impl Default for MaglevControllerConfig {
     fn default() -> Self {
@@ -460,6 +536,7 @@ impl MaglevControllerConfig {
             gains,
             identifier: IdentifierConfig::default(),
             constant: ConstantConfig { dac_v: bias_v },
+            robust: MaglevRobustConfig::default(),
         }
     }
 }
@@ -566,6 +643,12 @@ pub struct MaglevScenario {
 impl MaglevScenario {
     /// Fills computed defaults (the initial current).
     fn resolve(&mut self) {
+        let g = self.gain_robust();
+        let r = &mut self.controller.robust;
+        r.sigma_per_s.get_or_insert(g.leakage.sigma_per_s);
+        r.e_sigma_per_mm_s.get_or_insert(g.leakage.e_sigma);
+        r.dead_zone_mm.get_or_insert(g.dead_zone);
+        r.normalization_v2_mm4.get_or_insert(g.normalization);
         if self.plant.initial_current_a.is_none() {
             let p = neuroctl_core::plants::maglev::Maglev::new(self.plant.params());
             let i0 = p.equilibrium_current(self.plant.initial_gap_mm * 1e-3);
@@ -613,7 +696,135 @@ impl MaglevScenario {
             bias_per_reference: c.bias_scheduled.then_some(slope),
             output_min: self.actuator.dac_min_v,
             output_max: self.actuator.dac_max_v,
-            robust: neuroctl_core::control::self_tuning_pid::GainRobust::OFF,
+            robust: self.gain_robust(),
+        }
+    }
+
+    /// The core's robust settings from `[controller.robust]`, the dead zone
+    /// given or by the rule.
+    fn gain_robust(&self) -> GainRobust<f64> {
+        let r = &self.controller.robust;
+        let factor = |f: f64, rule: &dyn Fn() -> f64| if f == 0.0 { 0.0 } else { f * rule() };
+        GainRobust {
+            leakage: Leakage {
+                sigma_per_s: r.sigma_per_s.unwrap_or_else(|| factor(r.sigma, &|| self.sigma_rule_per_s())),
+                e_sigma: r.e_sigma_per_mm_s.unwrap_or_else(|| factor(r.e_sigma, &|| self.e_sigma_rule_per_mm_s())),
+            },
+            dead_zone: r.dead_zone_mm.unwrap_or_else(|| factor(r.dead_zone, &|| self.dead_zone_rule_mm())),
+            saturation: r.saturation.into(),
+            normalization: r
+                .normalization_v2_mm4
+                .unwrap_or_else(|| factor(r.normalization, &|| self.normalization_rule())),
+            gain_bound: r.gain_bound.into(),
+            gain_max_ratio: r.gain_max_ratio,
+            projection_band: r.projection_band,
+        }
+    }
+
+    /// The smallest gap the reference visits (mm): the lowest level (or the
+    /// start) of the staircase, the sine's trough.
+    pub fn reference_min_gap_mm(&self) -> f64 {
+        match &self.reference {
+            MaglevReference::Positioning(p) => p.levels_mm.iter().fold(p.start_mm, |m, l| m.min(*l)),
+            MaglevReference::Sine(c) => c.offset_mm - c.amplitude_mm.abs(),
+        }
+    }
+
+    /// The dead zone on e by the resolution rule (docs/robust-adaptation.md#dead-zone):
+    /// d₀ = ‖h‖₁ q/2 + 3 ‖h‖₂ σ_n, with
+    /// q and σ_n the ADC code and the sensor noise rms converted to mm by
+    /// the sensor's slope d(gap)/dV (eq. 42) at the smallest gap the
+    /// reference visits (where one volt is the most millimetres), and h the
+    /// controller's measurement filter (eq. 41). 0 when a setting it needs
+    /// is invalid (validation reports it).
+    pub fn dead_zone_rule_mm(&self) -> f64 {
+        let (se, dt, hz) = (&self.sensor, self.sim.dt_s, self.controller.measurement_filter_hz);
+        let valid = dt > 0.0
+            && dt.is_finite()
+            && hz > 0.0
+            && hz < 0.5 / dt
+            && se.adc_max_v > se.adc_min_v
+            && se.noise_v_rms >= 0.0
+            && se.adc_bits <= 32;
+        if !valid {
+            return 0.0;
+        }
+        let gap = self.reference_min_gap_mm().clamp(0.0, 8.0);
+        let slope = gap_slope_mm_per_volt(volts_from_gap_mm(gap)).abs();
+        let code_v = if se.adc_bits == 0 { 0.0 } else { (se.adc_max_v - se.adc_min_v) / (1u64 << se.adc_bits) as f64 };
+        let res = Resolution { quantum: code_v * slope, noise_rms: se.noise_v_rms * slope };
+        let lp = LowPassParams { cutoff_hz: hz, dt_s: dt, prewarp: self.controller.prewarp };
+        dead_zone_width(&res, &lp.impulse_norms())
+    }
+
+    /// ρ, the spectral radius of the sampled linear loop with the
+    /// scenario's initial gains on the design model (the nominal plant) at
+    /// the design gap (`controller.design.gap_mm`): e^{−ω T} for the loop's
+    /// slowest mode ω. NaN when the design inputs are invalid.
+    pub fn loop_radius(&self) -> f64 {
+        if self.validate_design_inputs().is_err() {
+            return f64::NAN;
+        }
+        let g = &self.controller.gains;
+        self.design_model().spectral_radius(&PidGains { kp: g.kp, ki: g.ki, kd: g.kd }, self.controller.design.gap_mm)
+    }
+
+    /// The largest relative gain step per sample the normalized law may take
+    /// (docs/robust-adaptation.md#normalized-gain-law): the closed loop's
+    /// slowest mode per sample, −ln ρ ([`Self::loop_radius`]), a decade
+    /// slower ([`ADAPTATION_TIME_SCALE_RATIO`]). 0 when ρ is not in (0, 1)
+    /// (no stable design to be slower than).
+    pub fn max_relative_step(&self) -> f64 {
+        let rho = self.loop_radius();
+        if rho.is_finite() && rho > 0.0 && rho < 1.0 {
+            -rho.ln() / ADAPTATION_TIME_SCALE_RATIO
+        } else {
+            0.0
+        }
+    }
+
+    /// γ_n by the normalized-gain-law rule (V²/mm⁴): the normalized step is
+    /// at most η_X |e| / (2√γ_n) for any J and x (core
+    /// `robust::normalized_step_bound`), i.e. a relative step
+    /// c |e| / (2√γ_n) with c = max_X η_X / k_X(0); at the largest error a
+    /// hold may have (`metrics.fail_bound_mm`, e_max) it is set to
+    /// [`Self::max_relative_step`]: γ_n = (c e_max / (2 r_max))². 0 when
+    /// there is no rate, no designed gain or no stable loop.
+    pub fn normalization_rule(&self) -> f64 {
+        let (g, t) = (&self.controller.gains, &self.controller.tuning);
+        let c = [(t.eta_p, g.kp), (t.eta_i, g.ki), (t.eta_d, g.kd)]
+            .iter()
+            .filter(|(_, k)| *k > 0.0)
+            .fold(0.0f64, |m, (eta, k)| m.max(eta / k));
+        let r = self.max_relative_step();
+        let e_max = self.metrics.fail_bound_mm;
+        if !(c > 0.0 && r > 0.0 && e_max > 0.0 && c.is_finite() && e_max.is_finite()) {
+            return 0.0;
+        }
+        (c * e_max / (2.0 * r)).powi(2)
+    }
+
+    /// σ by the leakage rule (1/s): a decade ([`ADAPTATION_TIME_SCALE_RATIO`])
+    /// below the normalized law's largest relative rate
+    /// [`Self::max_relative_step`] / T, the gains' fastest learning.
+    pub fn sigma_rule_per_s(&self) -> f64 {
+        let dt = self.sim.dt_s;
+        if dt > 0.0 && dt.is_finite() {
+            self.max_relative_step() / dt / ADAPTATION_TIME_SCALE_RATIO
+        } else {
+            0.0
+        }
+    }
+
+    /// σ_e by the e-modification rule (1/(s·mm)): σ's rule over the
+    /// dead-zone rule's d₀, so that it leaks at σ's rate where |e| is at
+    /// the edge of what the sensor alone makes it. 0 when either is 0.
+    pub fn e_sigma_rule_per_mm_s(&self) -> f64 {
+        let d0 = self.dead_zone_rule_mm();
+        if d0 > 0.0 {
+            self.sigma_rule_per_s() / d0
+        } else {
+            0.0
         }
     }
 
@@ -949,6 +1160,28 @@ impl MaglevScenario {
         for w in &id.weights {
             bounded("controller.identifier.weights", *w, &Limits::closed(-1e6, 1e6, "mm", "an output weight"))?;
         }
+        let rb = &c.robust;
+        neuroctl_sim::robust::check_common(
+            "controller.robust",
+            rb.sigma,
+            rb.e_sigma,
+            rb.dead_zone,
+            rb.projection_band,
+        )?;
+        range("controller.robust.normalization", rb.normalization, 0.0, neuroctl_sim::robust::MAX_RULE_FACTOR)?;
+        for (key, v, hi) in [
+            ("sigma_per_s", rb.sigma_per_s, neuroctl_sim::robust::MAX_LEAK_PER_S),
+            ("e_sigma_per_mm_s", rb.e_sigma_per_mm_s, neuroctl_sim::robust::MAX_LEAK_PER_S),
+            ("dead_zone_mm", rb.dead_zone_mm, 8.0),
+            ("normalization_v2_mm4", rb.normalization_v2_mm4, 1e15),
+        ] {
+            if let Some(v) = v {
+                range(&format!("controller.robust.{key}"), v, 0.0, hi)?;
+            }
+        }
+        if rb.gain_max_ratio != 0.0 {
+            range("controller.robust.gain_max_ratio", rb.gain_max_ratio, 1.0, 1e6)?;
+        }
         let (pole, source) = self.stiffest_mode();
         s.check_substeps(pole, &source)?;
         // The core's own checks, as a last line of defence, with its field
@@ -961,7 +1194,13 @@ impl MaglevScenario {
                 "bias" | "bias_per_reference" => "controller.bias_v".into(),
                 "measurement_filter_hz" | "output_filter_hz" => format!("controller.{}", e.field()),
                 "initial" => "controller.identifier.centres".into(),
-                f if f.starts_with("gains.") || f.starts_with("tuning.") => format!("controller.{f}"),
+                "robust.dead_zone" => "controller.robust.dead_zone_mm".into(),
+                "robust.sigma_per_s" => "controller.robust.sigma_per_s".into(),
+                "robust.e_sigma" => "controller.robust.e_sigma_per_mm_s".into(),
+                "robust.normalization" => "controller.robust.normalization_v2_mm4".into(),
+                f if f.starts_with("gains.") || f.starts_with("tuning.") || f.starts_with("robust.") => {
+                    format!("controller.{f}")
+                }
                 f => format!("controller.identifier.{f}"),
             };
             Invalid::text(&key, "", &neuroctl_sim::error::core_rule(&e, "controller"))

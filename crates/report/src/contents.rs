@@ -957,13 +957,20 @@ fn paper_figure_number(name: &str) -> u32 {
 pub fn build(exps: &[Experiment], ledger: Option<&neuroctl_ledger::Ledger>, provenance: Provenance) -> Report {
     let sections = [table1(exps), table2(exps), table3(exps)].into_iter().flatten().collect();
     let ledger = ledger.map(crate::claims::section);
-    let studies = [design_study(exps), mechanism_study(exps), sensitivity_study(exps), disturbed_study(exps)]
-        .into_iter()
-        .flatten()
-        .collect();
+    let studies = [
+        design_study(exps),
+        mechanism_study(exps),
+        sensitivity_study(exps),
+        disturbed_study(exps),
+        crate::robust::study(exps),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
     let mut figures = Vec::new();
     paper_a_figures(exps, &mut figures);
     paper_b_figures(exps, &mut figures);
+    crate::robust::figures(exps, &mut figures);
     Report { sections, ledger, studies, figures, provenance }
 }
 

@@ -15,6 +15,7 @@ pub mod contents;
 pub mod figures;
 pub mod html;
 pub mod paper;
+pub mod robust;
 pub mod run_figures;
 pub mod sweep;
 pub mod tables;

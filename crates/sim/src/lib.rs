@@ -18,7 +18,8 @@
 //!   [`run`]: scenario + controller → `result.json` + trace;
 //!   [`csv_stream`]: the trace written while the run goes.
 //! - [`sweep`]: distributions, plans, shards, summaries; [`rng`],
-//!   [`quantize`], [`faults`], [`io`].
+//!   [`quantize`], [`faults`], [`io`]; [`robust`]: the settings of
+//!   `[controller.robust]` both systems share.
 #![deny(missing_docs)]
 
 pub mod csv_stream;
@@ -28,6 +29,7 @@ pub mod io;
 pub mod overrides;
 pub mod quantize;
 pub mod rng;
+pub mod robust;
 pub mod run;
 pub mod sampled;
 pub mod scenario;

@@ -104,8 +104,12 @@ fn a_template_gives_the_scenario_and_the_message_of_loading_for_every_builtin() 
 
 #[test]
 fn the_resolved_table_is_the_resolved_text_parsed() {
-    let mut checked = 0;
+    let (mut checked, mut expected) = (0, 0);
     for (name, _) in REGISTRY.builtins() {
+        // A 30 s run must load unless the scenario's reference outlasts it
+        // (the staircases, the long runs).
+        let own_s = neuroctl_systems::load(name, &[]).unwrap().sim().duration_s;
+        expected += 1 + usize::from(own_s <= 30.0);
         for set in [ov(&[]), ov(&[("sim.seed", "18446744073709551615"), ("sim.duration_s", "30")])] {
             let Ok(s) = neuroctl_systems::load(name, &set) else { continue };
             checked += 1;
@@ -116,7 +120,7 @@ fn the_resolved_table_is_the_resolved_text_parsed() {
             assert_eq!(s.resolved_table(), text, "{name} {set:?}");
         }
     }
-    assert!(checked >= 2 * REGISTRY.builtins().count() - 2, "{checked} scenarios checked");
+    assert!(checked >= expected && expected > REGISTRY.builtins().count(), "{checked} of {expected} scenarios checked");
 }
 
 #[test]

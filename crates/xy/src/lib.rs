@@ -45,6 +45,12 @@ pub static SYSTEM: SystemInfo = SystemInfo {
         ("xy-window-heavy", &["rrnn-smc", "rnn", "smc-pid"]),
         ("xy-window-light", &["rrnn-smc", "rnn", "smc-pid"]),
         ("xy-window-load", &["rrnn-smc", "rnn", "smc-pid"]),
+        // The long runs and the robust twins (issue 26, docs/robust-adaptation.md).
+        ("xy-circle-long", &["rrnn-smc", "rnn", "smc-pid"]),
+        ("xy-window-long", &["rrnn-smc", "rnn", "smc-pid"]),
+        ("xy-circle-long-robust", &["rrnn-smc", "rnn", "smc-pid"]),
+        ("xy-window-long-robust", &["rrnn-smc", "rnn", "smc-pid"]),
+        ("xy-window-heavy-robust", &["rrnn-smc", "rnn", "smc-pid"]),
     ],
     parse: XyScenario::parse,
     quick_overrides,
@@ -59,6 +65,12 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("xy-window-heavy", include_str!("../../../scenarios/xy-window-heavy.toml")),
     ("xy-window-light", include_str!("../../../scenarios/xy-window-light.toml")),
     ("xy-window-load", include_str!("../../../scenarios/xy-window-load.toml")),
+    // The long runs and their robust twins (issue 26, docs/robust-adaptation.md).
+    ("xy-circle-long", include_str!("../../../scenarios/xy-circle-long.toml")),
+    ("xy-window-long", include_str!("../../../scenarios/xy-window-long.toml")),
+    ("xy-circle-long-robust", include_str!("../../../scenarios/xy-circle-long-robust.toml")),
+    ("xy-window-long-robust", include_str!("../../../scenarios/xy-window-long-robust.toml")),
+    ("xy-window-heavy-robust", include_str!("../../../scenarios/xy-window-heavy-robust.toml")),
 ];
 
 /// A registry of this system alone: its own built-ins and documents, for
@@ -67,9 +79,10 @@ pub static OWN: Registry = Registry::new(&[&SYSTEM]);
 
 /// `--quick`: the first two seconds of each contour, as a contour that ends
 /// there (the run must cover its reference): 0.159 turns of the circle
-/// (2 s at 0.5 rad/s), a tenth of the window (2 s of its 20 s cycle).
+/// (2 s at 0.5 rad/s), a tenth of the window (2 s of its 20 s cycle); the
+/// long circles like the circle, the long windows like the window.
 fn quick_overrides(name: &str) -> &'static [(&'static str, &'static str)] {
-    if name == "xy-circle" {
+    if name.starts_with("xy-circle") {
         &[("sim.duration_s", "2.0"), ("reference.circle.turns", QUICK_CIRCLE_TURNS)]
     } else {
         &[("sim.duration_s", "2.0"), ("reference.window.cycles", "0.1")]
@@ -117,6 +130,12 @@ impl SystemScenario for XyScenario {
             "controller.x.edot_scale_mm_s",
             "controller.y.e_scale_um",
             "controller.y.edot_scale_mm_s",
+            "controller.x.dead_zone_rad_s",
+            "controller.x.sigma_per_s",
+            "controller.x.e_sigma_per_rad",
+            "controller.y.dead_zone_rad_s",
+            "controller.y.sigma_per_s",
+            "controller.y.e_sigma_per_rad",
         ]
     }
     fn design_report(&self) -> Option<String> {

@@ -18,11 +18,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use neuroctl_core::control::rrnn_smc::{AxisControllerParams, Law};
+use neuroctl_core::control::robust::{dead_zone_width, Leakage, Resolution, DEFAULT_PROJECTION_BAND};
+use neuroctl_core::control::rrnn_smc::{AxisControllerParams, AxisRobust, Law};
 use neuroctl_core::plants::xy_table::{AxisParams, ComplianceParams, CouplingParams, FrictionParams, XyTableParams};
 use neuroctl_core::reference::{Circle, Contour, ContourPoint, Window, WindowVariant};
 use neuroctl_sim::error::check::Limits;
 use neuroctl_sim::error::{check::*, Invalid};
+use neuroctl_sim::robust::{BoundSetting, SaturationSetting};
 use neuroctl_sim::scenario::{Deser, Meta, SimConfig, SimDefaults, Source};
 use neuroctl_sim::system::Scenario;
 
@@ -594,6 +596,23 @@ pub struct AxisControllerConfig<A: AxisSide> {
     /// not given, U_max / K_s (docs/estimates.md#a24).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub edot_scale_mm_s: Option<f64>,
+    /// d₀, the dead zone on this axis' S (rad/s); when not given,
+    /// `controller.robust.dead_zone` times the resolution rule
+    /// ([`XyScenario::dead_zone_rule_rad_s`]: the largest |S| one encoder
+    /// count can make through the controller's own filters).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dead_zone_rad_s: Option<f64>,
+    /// σ of this axis' σ-modification (1/s); when not given,
+    /// `controller.robust.sigma` times the rule
+    /// ([`XyScenario::sigma_rule_per_s`]: a decade below the network's
+    /// learning rate).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_per_s: Option<f64>,
+    /// σ_e of this axis' e-modification (1/rad: a leak of σ_e |S|); when
+    /// not given, `controller.robust.e_sigma` times the rule (σ's rule over
+    /// the dead-zone rule's d₀).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_sigma_per_rad: Option<f64>,
     #[serde(skip)]
     _axis: std::marker::PhantomData<A>,
 }
@@ -605,7 +624,17 @@ impl<A: AxisSide> Default for AxisControllerConfig<A> {
         } else {
             ([0.9, 0.007, 0.001, 0.01, 0.02], 0.55, 60.0)
         };
-        Self { alpha, ks, lambda_per_s, e_scale_um: None, edot_scale_mm_s: None, _axis: std::marker::PhantomData }
+        Self {
+            alpha,
+            ks,
+            lambda_per_s,
+            e_scale_um: None,
+            edot_scale_mm_s: None,
+            dead_zone_rad_s: None,
+            sigma_per_s: None,
+            e_sigma_per_rad: None,
+            _axis: std::marker::PhantomData,
+        }
     }
 }
 
@@ -623,6 +652,11 @@ pub fn input_scale_rule(u_max_a: f64, ks: f64, lambda_per_s: f64, lead_mm: f64) 
     let edot_rad_s = u_max_a / ks;
     Some((e_rad * um_per_rad, edot_rad_s * um_per_rad * 1e-3))
 }
+
+/// How many times slower than the network's learning rate ω_a the
+/// σ-modification's leak is by its rule (docs/robust-adaptation.md#leakage):
+/// one decade, the usual separation of time scales.
+pub const LEAK_TIME_SCALE_RATIO: f64 = 10.0;
 
 /// How many times the sliding-surface bandwidth the ė filter's cutoff is
 /// (docs/estimates.md#a22): a measurement filter five times faster than the
@@ -661,6 +695,55 @@ pub struct XyControllerConfig {
     pub x: AxisControllerConfig<XAxis>,
     /// The y axis.
     pub y: AxisControllerConfig<YAxis>,
+    /// The robust modifications of the adaptation, both axes
+    /// (docs/robust-adaptation.md); all off by default.
+    pub robust: XyRobustConfig,
+}
+
+/// `[controller.robust]` for paper A: the robust modifications of
+/// `neuroctl_core::control::rrnn_smc::AxisRobust` on both axes, all off by
+/// default (the paper's laws).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct XyRobustConfig {
+    /// σ-modification as a multiple of its rule (1: the rule, 0: off):
+    /// every adapted parameter returns to its initial value at σ under zero
+    /// error; an axis' `sigma_per_s` overrides it.
+    pub sigma: f64,
+    /// e-modification as a multiple of its rule (1: the rule, 0: off): a leak
+    /// of σ_e |S|; an axis' `e_sigma_per_rad` overrides it.
+    pub e_sigma: f64,
+    /// The dead zone on S as a multiple of the resolution rule (1: the rule,
+    /// 0: off); an axis' `dead_zone_rad_s` overrides it.
+    pub dead_zone: f64,
+    /// What the adaptation and ∫e do while |U| is at the current limit.
+    pub saturation: SaturationSetting,
+    /// How each |Φ_k| ≤ U_max is kept.
+    pub phi_bound: BoundSetting,
+    /// How |Ĥ| ≤ U_max is kept.
+    pub h_bound: BoundSetting,
+    /// How each |r_k| ≤ r_max is kept.
+    pub r_bound: BoundSetting,
+    /// How each δ_ik ≥ δ_min is kept.
+    pub delta_bound: BoundSetting,
+    /// The projection's band, a fraction of each set's scale.
+    pub projection_band: f64,
+}
+
+impl Default for XyRobustConfig {
+    fn default() -> Self {
+        Self {
+            sigma: 0.0,
+            e_sigma: 0.0,
+            dead_zone: 0.0,
+            saturation: SaturationSetting::Ignore,
+            phi_bound: BoundSetting::Clamp,
+            h_bound: BoundSetting::Clamp,
+            r_bound: BoundSetting::Clamp,
+            delta_bound: BoundSetting::Clamp,
+            projection_band: DEFAULT_PROJECTION_BAND,
+        }
+    }
 }
 
 impl Default for XyControllerConfig {
@@ -674,6 +757,7 @@ impl Default for XyControllerConfig {
             model_feedforward: false,
             x: AxisControllerConfig::default(),
             y: AxisControllerConfig::default(),
+            robust: XyRobustConfig::default(),
         }
     }
 }
@@ -754,7 +838,122 @@ impl XyScenario {
             model_feedforward: c.model_feedforward,
             a_n: nominal.a_n(),
             b_n: nominal.b_n(),
-            robust: neuroctl_core::control::rrnn_smc::AxisRobust::OFF,
+            robust: self.axis_robust(axis),
+        }
+    }
+
+    /// The robust settings of axis `axis` from `[controller.robust]`, with
+    /// the axis' dead zone (given, or by the rule).
+    fn axis_robust(&self, axis: usize) -> AxisRobust<f64> {
+        let r = &self.controller.robust;
+        let (d0, sigma, e_sigma) = if axis == 0 {
+            let c = &self.controller.x;
+            (c.dead_zone_rad_s, c.sigma_per_s, c.e_sigma_per_rad)
+        } else {
+            let c = &self.controller.y;
+            (c.dead_zone_rad_s, c.sigma_per_s, c.e_sigma_per_rad)
+        };
+        let factor = |f: f64, rule: f64| if f == 0.0 { 0.0 } else { f * rule };
+        AxisRobust {
+            leakage: Leakage {
+                sigma_per_s: sigma.unwrap_or_else(|| factor(r.sigma, self.sigma_rule_per_s(axis))),
+                e_sigma: e_sigma.unwrap_or_else(|| factor(r.e_sigma, self.e_sigma_rule_per_rad(axis))),
+            },
+            dead_zone_rad_s: d0.unwrap_or_else(|| factor(r.dead_zone, self.dead_zone_rule_rad_s(axis))),
+            saturation: r.saturation.into(),
+            phi_bound: r.phi_bound.into(),
+            h_bound: r.h_bound.into(),
+            r_bound: r.r_bound.into(),
+            delta_bound: r.delta_bound.into(),
+            projection_band: r.projection_band,
+        }
+    }
+
+    /// The dead zone of axis `axis` by the resolution rule
+    /// (docs/robust-adaptation.md#dead-zone): d₀ = ‖h‖₁ q/2, the largest |S|
+    /// that the encoder's quantization
+    /// (q = one count, as a motor angle; an error of at most q/2) can make
+    /// through the controller's e, its filtered ė and 2λe
+    /// (`AxisControllerParams::s_error_gains`). The encoder has no analog
+    /// noise (σ_n = 0). 0 when the encoder is unquantized or the
+    /// controller's filter not valid (validation reports it).
+    pub fn dead_zone_rule_rad_s(&self, axis: usize) -> f64 {
+        let (count_rad, ks, lambda) = if axis == 0 {
+            (self.plant.x.encoder_rad(), self.controller.x.ks, self.controller.x.lambda_per_s)
+        } else {
+            (self.plant.y.encoder_rad(), self.controller.y.ks, self.controller.y.lambda_per_s)
+        };
+        let dt = self.sim.dt_s;
+        let hz = self.controller.velocity_filter_hz;
+        let valid = dt > 0.0 && dt.is_finite() && hz > 0.0 && hz < 0.5 / dt && lambda.is_finite() && ks.is_finite();
+        if count_rad == 0.0 || !valid || !count_rad.is_finite() {
+            return 0.0;
+        }
+        let p = AxisControllerParams::<f64> {
+            dt_s: dt,
+            lambda_per_s: lambda,
+            velocity_filter_hz: hz,
+            ..AxisControllerParams::paper_a_x()
+        };
+        let res = Resolution { quantum: count_rad, noise_rms: 0.0 };
+        dead_zone_width(&res, &p.s_error_gains())
+    }
+
+    /// σ of axis `axis` by the leakage rule (docs/robust-adaptation.md#leakage):
+    /// ω_a / [`LEAK_TIME_SCALE_RATIO`], a decade below ω_a, the rate at which
+    /// the network's output learns a constant disturbance at the centre of
+    /// its input range (`AxisControllerParams::network_learning_rate_per_s`,
+    /// with the scenario's α1, K_s and rate reading, the paper's nominal
+    /// model and the initial network). The leak then biases what the network
+    /// has learnt by σ/(ω_a + σ) ≈ 9 % and forgets over 1/σ, ten learning
+    /// times. 0 when the rates or gains are not valid (validation reports
+    /// them).
+    pub fn sigma_rule_per_s(&self, axis: usize) -> f64 {
+        let p = self.axis_controller_plain(axis);
+        let w =
+            p.network_learning_rate_per_s(&neuroctl_core::nn::recurrent::RecurrentGaussian::<f64, 2, 10>::initial());
+        if w.is_finite() && w > 0.0 {
+            w / LEAK_TIME_SCALE_RATIO
+        } else {
+            0.0
+        }
+    }
+
+    /// σ_e of axis `axis` by the e-modification rule (1/rad): σ's rule over
+    /// the dead-zone rule's d₀, so that the e-modification leaks at σ's rate
+    /// where |S| is at the edge of what one encoder count can make it. 0 when
+    /// either rule is 0.
+    pub fn e_sigma_rule_per_rad(&self, axis: usize) -> f64 {
+        let d0 = self.dead_zone_rule_rad_s(axis);
+        if d0 > 0.0 {
+            self.sigma_rule_per_s(axis) / d0
+        } else {
+            0.0
+        }
+    }
+
+    /// The core parameters of axis `axis` for rrnn-smc without the robust
+    /// settings (the rules' inputs).
+    fn axis_controller_plain(&self, axis: usize) -> AxisControllerParams<f64> {
+        let c = &self.controller;
+        let (alpha, ks, lambda, nominal) = if axis == 0 {
+            (c.x.alpha, c.x.ks, c.x.lambda_per_s, AxisParams::<f64>::paper_x())
+        } else {
+            (c.y.alpha, c.y.ks, c.y.lambda_per_s, AxisParams::<f64>::paper_y())
+        };
+        AxisControllerParams {
+            dt_s: self.sim.dt_s,
+            law: Law::RrnnSmc,
+            lambda_per_s: lambda,
+            ks,
+            alpha: match c.rate_set {
+                RateSet::Paper => alpha,
+                RateSet::RnnBaseline => RNN_BASELINE_RATES,
+            },
+            per_sample_rates: c.per_sample_rates,
+            a_n: nominal.a_n(),
+            b_n: nominal.b_n(),
+            ..AxisControllerParams::paper_a_x()
         }
     }
 
@@ -816,6 +1015,23 @@ impl XyScenario {
             if c.1.is_none() && edot.is_finite() {
                 *c.1 = Some(edot);
             }
+            let r = self.axis_robust(axis);
+            let c = if axis == 0 {
+                (
+                    &mut self.controller.x.dead_zone_rad_s,
+                    &mut self.controller.x.sigma_per_s,
+                    &mut self.controller.x.e_sigma_per_rad,
+                )
+            } else {
+                (
+                    &mut self.controller.y.dead_zone_rad_s,
+                    &mut self.controller.y.sigma_per_s,
+                    &mut self.controller.y.e_sigma_per_rad,
+                )
+            };
+            c.0.get_or_insert(r.dead_zone_rad_s);
+            c.1.get_or_insert(r.leakage.sigma_per_s);
+            c.2.get_or_insert(r.leakage.e_sigma);
         }
     }
 
@@ -936,6 +1152,28 @@ impl XyScenario {
             &Limits::closed(1e-6, 1e3, "", "a Gaussian width in scaled inputs; the initial δ is 1"),
         )?;
         range("controller.r_max", c.r_max, 0.0, 1e3)?;
+        let rb = &c.robust;
+        neuroctl_sim::robust::check_common(
+            "controller.robust",
+            rb.sigma,
+            rb.e_sigma,
+            rb.dead_zone,
+            rb.projection_band,
+        )?;
+        for (name, d0, sigma, e_sigma) in [
+            ("x", c.x.dead_zone_rad_s, c.x.sigma_per_s, c.x.e_sigma_per_rad),
+            ("y", c.y.dead_zone_rad_s, c.y.sigma_per_s, c.y.e_sigma_per_rad),
+        ] {
+            for (key, v, hi) in [
+                ("dead_zone_rad_s", d0, 1e6),
+                ("sigma_per_s", sigma, neuroctl_sim::robust::MAX_LEAK_PER_S),
+                ("e_sigma_per_rad", e_sigma, neuroctl_sim::robust::MAX_LEAK_PER_S),
+            ] {
+                if let Some(v) = v {
+                    range(&format!("controller.{name}.{key}"), v, 0.0, hi)?;
+                }
+            }
+        }
         for (axis, name) in [(0, "x"), (1, "y")] {
             let (e, edot) = self.input_scales(axis);
             let why = "must be > 0 (with K_s λ = 0 there is no default: give it)";
@@ -991,6 +1229,10 @@ impl XyScenario {
                     "u_max_a" => format!("plant.{name}.current_limit_a"),
                     "delta_min" | "r_max" | "velocity_filter_hz" => format!("controller.{}", e.field()),
                     "a_n" | "b_n" => format!("plant.{name}.inertia_kg_m2"),
+                    "robust.dead_zone_rad_s" => format!("controller.{name}.dead_zone_rad_s"),
+                    "robust.sigma_per_s" => format!("controller.{name}.sigma_per_s"),
+                    "robust.e_sigma" => format!("controller.{name}.e_sigma_per_rad"),
+                    f if f.starts_with("robust.") => format!("controller.{f}"),
                     f => format!("controller.{name}.{f}"),
                 };
                 Invalid::text(&key, "", &neuroctl_sim::error::core_rule(&e, "controller"))

@@ -305,6 +305,31 @@ impl<R: Real> AxisControllerParams<R> {
         }
     }
 
+    /// ω_a, the rate (1/s) at which the network's output learns a constant
+    /// W at the centre of its input range (x = 0), the time scale the
+    /// σ-modification rule is set against (docs/robust-adaptation.md#leakage).
+    /// With the S loop fast against the learning (its pole A_n − B_n K_s,
+    /// 217–294 1/s on paper A's axes), S follows W̃ = W − Ŵ quasi-statically,
+    /// S = W̃ / K_eff with K_eff = K_s − A_n/B_n (eq. 24's computed torque:
+    /// B_n⁻¹Ṡ = (B_n⁻¹A_n − K_s) S + W̃), and Φ̇_k = α1 S Θ_k gives
+    /// dŴ/dt = α1 ΣΘ_k² S, so W̃ decays at ω_a = (g/T) α1 ΣΘ_k²(0) / K_eff
+    /// (g = 1 or T as the rates are read). Ĥ's own α5/K_eff is left out (the
+    /// rule is the same for rrnn-smc and rnn). 0 without a network.
+    pub fn network_learning_rate_per_s<const K: usize>(&self, net: &RecurrentGaussian<R, INPUTS, K>) -> R {
+        if self.law == Law::SmcPid {
+            return R::ZERO;
+        }
+        let at_rest = RecurrentGaussian { theta_prev: [R::ZERO; K], ..*net };
+        let pass = at_rest.forward(&[R::ZERO; INPUTS]);
+        let sum_sq = pass.theta.iter().fold(R::ZERO, |a, t| a + t.sq());
+        let k_eff = self.ks - self.a_n / self.b_n;
+        let g_per_t = if self.per_sample_rates { R::ONE / self.dt_s } else { R::ONE };
+        if k_eff <= R::ZERO {
+            return R::ZERO;
+        }
+        g_per_t * self.alpha[0] * sum_sq / k_eff
+    }
+
     /// The norms of the map from the encoder's angle error to S
     /// ([`super::robust::ErrorGains`], the input of the dead-zone rule): an
     /// angle error n_k enters e = θ_m − θ_r as −n_k and ė as minus its
@@ -1904,4 +1929,72 @@ mod tests {
             c.update(&r, &m);
         }
     }
+
+    #[test]
+    fn the_network_learning_rate_is_the_decay_rate_of_a_constant_disturbance_it_learns() {
+        // The nominal axis with a constant load W (A) on its input and a
+        // zero reference: with S following W̃/K_eff, Ŵ closes on W at ω_a.
+        // Measured: the rate of the error Ŵ − W between 1 and 3 time
+        // constants, against the formula.
+        let mut p = params(Law::Rnn, false, 1e-4);
+        p.alpha = [2.0, 0.0, 0.0, 0.0, 0.0];
+        let wa = p.network_learning_rate_per_s(&RecurrentGaussian::<f64, INPUTS, 10>::initial());
+        let sum_sq: f64 = (0..10).map(|k| (-4.0 * (-1.0 + 2.0 * k as f64 / 9.0f64).powi(2)).exp()).sum();
+        assert!((wa - 2.0 * sum_sq / (p.ks - p.a_n / p.b_n)).abs() < 1e-12, "{wa}");
+        struct Loaded {
+            a_n: f64,
+            b_n: f64,
+            load_a: f64,
+        }
+        impl Plant<f64, 2> for Loaded {
+            type Input = f64;
+            const STATES: [crate::signal::Signal; 2] =
+                [crate::signal::Signal::new("x0", ""), crate::signal::Signal::new("x1", "")];
+            fn derivative(&self, _t: f64, x: &[f64; 2], u: &f64, dx: &mut [f64; 2]) {
+                dx[0] = x[1];
+                dx[1] = self.a_n * x[1] + self.b_n * (u - self.load_a);
+            }
+        }
+        // λ = 0 keeps S = ė (no integral to take the load first); wide input
+        // scales keep x at 0, where ΣΘ² is taken.
+        p.lambda_per_s = 0.0;
+        p.e_scale_rad = 1e3;
+        p.edot_scale_rad_s = 1e3;
+        let load_a = 0.05;
+        let plant = Loaded { a_n: p.a_n, b_n: p.b_n, load_a };
+        let mut c = RrnnSmc::<f64, 10>::new(p);
+        let (mut x, mut rk) = ([0.0, 0.0], Rk4::<f64, 2>::new());
+        let (t1, t3) = (1.0 / wa, 3.0 / wa);
+        let (mut e1, mut e3) = (0.0, 0.0);
+        let n = (t3 / p.dt_s) as usize + 1;
+        for k in 0..n {
+            let (u, d) =
+                c.update(&AxisReference::default(), &AxisMeasurement { angle_rad: x[0], rate_rad_s: Some(x[1]) });
+            let t = k as f64 * p.dt_s;
+            if (t - t1).abs() < 0.5 * p.dt_s {
+                e1 = d.w_rnn - load_a;
+            }
+            e3 = d.w_rnn - load_a;
+            rk.advance(&plant, t, &mut x, &u, p.dt_s, 1);
+        }
+        let measured = (e1 / e3).ln() / (t3 - t1);
+        // With the S loop's pole p_s = B_n K_s − A_n kept, the learning mode
+        // is the slow root of s² − p_s s + p_s ω_a = 0, ω_a (1 + ω_a/p_s + …).
+        let ps = p.b_n * p.ks - p.a_n;
+        let slow = (ps - (ps * ps - 4.0 * ps * wa).sqrt()) / 2.0;
+        assert!((measured / slow - 1.0).abs() < LEARNING_RATE_TOLERANCE, "measured {measured} vs {slow} (ω_a {wa})");
+        assert!((slow / wa - 1.0).abs() < 2.0 * wa / ps, "ω_a is the first-order rate");
+        assert_eq!(
+            AxisControllerParams { law: Law::SmcPid, ..p }.network_learning_rate_per_s(&RecurrentGaussian::<
+                f64,
+                INPUTS,
+                10,
+            >::initial()),
+            0.0
+        );
+    }
+
+    /// Agreement of the measured learning rate with the two-pole
+    /// prediction: the sampling (T = 0.1 ms against 1/p_s = 4.6 ms).
+    const LEARNING_RATE_TOLERANCE: f64 = 0.01;
 }
