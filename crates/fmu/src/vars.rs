@@ -78,7 +78,7 @@ pub static BOUND: EnumType = EnumType {
     description: "How an adapted parameter is kept in its set",
     items: &[
         ("clamp", "Clamp into the set (the default: the code's historical clamp)"),
-        ("project", "The smooth projection operator into the same set (Lavretsky and Wise 2013, 11.4)"),
+        ("project", "The smooth projection operator into the same set (Lavretsky and Wise 2013, ch. 11)"),
         ("off", "No bound: the unmodified law"),
     ],
 };

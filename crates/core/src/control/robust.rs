@@ -1,7 +1,7 @@
 //! Robust modifications of adaptive laws — Ioannou & Sun, *Robust Adaptive
-//! Control* (1996), ch. 8 (§8.4.1 leakage, §8.4.2 parameter projection,
-//! §8.4.4 dead zone) and §4.3 (normalized gradient); Lavretsky & Wise,
-//! *Robust and Adaptive Control* (2013), §11.4 (the projection operator);
+//! Control* (1996), ch. 8 (§8.4: leakage, parameter projection, dead zone)
+//! and ch. 4 (normalized gradient laws); Lavretsky & Wise,
+//! *Robust and Adaptive Control* (2013), ch. 11 (the projection operator);
 //! docs/robust-adaptation.md.
 //!
 //! One adapted parameter θ with a prior θ* (its initial or designed value),
@@ -23,7 +23,7 @@
 //! θ̇ = γ ε_d φ − ℓ (θ − θ*); the bound is applied last, so the set is kept
 //! whatever the prior.
 //!
-//! **Leakage** (I&S §8.4.1). θ̇ = γ ε φ − ℓ (θ − θ*): fixed
+//! **Leakage** (I&S §8.4). θ̇ = γ ε φ − ℓ (θ − θ*): fixed
 //! σ-modification ℓ = σ (Ioannou & Kokotović 1983), e-modification
 //! ℓ = σ_e |ε| (Narendra & Annaswamy 1987; I&S's "ε-modification"); both may
 //! be combined. I&S write the leak as γ w θ, i.e. σ here is their γσ: the
@@ -36,7 +36,7 @@
 //! (1 + σT)^−k, the continuous rate σ to O(σT). Leakage bounds θ under any
 //! bounded disturbance at the price of a bias ∝ σ ‖θ* − θ_ideal‖.
 //!
-//! **Dead zone** (I&S §8.4.4, the continuous one: Peterson & Narendra 1982):
+//! **Dead zone** (I&S §8.4, the continuous one: Peterson & Narendra 1982):
 //!
 //! ```text
 //! f(ε; d₀) = ε − d₀   (ε > d₀),   0   (|ε| ≤ d₀),   ε + d₀   (ε < −d₀)
@@ -53,7 +53,7 @@
 //! covers a Gaussian noise but for 0.27 % of the samples ([`NOISE_SIGMAS`]).
 //! The leak keeps acting inside the zone (it is its own term).
 //!
-//! **Projection** (L&W §11.4, Definition 11.3; Pomet & Praly 1992). For a
+//! **Projection** (L&W ch. 11, the projection operator; Pomet & Praly 1992). For a
 //! convex f with Ω₀ = {f ≤ 0} ⊂ Ω₁ = {f ≤ 1},
 //!
 //! ```text
@@ -63,7 +63,7 @@
 //! equals y in Ω₀, removes the outward part of y progressively across the
 //! band Ω₁ \ Ω₀ (continuous in θ, unlike a clamp), and keeps θ in Ω₁ in
 //! continuous time; with θ* ∈ Ω₁ it keeps the Lyapunov argument of the
-//! unprojected law (L&W Lemma 11.4: (θ − θ_ideal)ᵀ(Proj(θ, y) − y) ≤ 0).
+//! unprojected law ((θ − θ_ideal)ᵀ(Proj(θ, y) − y) ≤ 0 for θ_ideal ∈ Ω₀).
 //! Here every set is an interval per component (the same sets as the clamps
 //! it replaces), θ ∈ [lo, hi] with a band of width w inside each end:
 //!
@@ -79,13 +79,13 @@
 //! **Saturation** ([`SaturationRule`]). While the command is at its limit
 //! the loop is open and the error no longer says which way the parameters
 //! should move (the classical windup of integrators and adaptive laws:
-//! Åström & Hägglund, *Advanced PID Control* (2006) §3.5, conditional
-//! integration; Kárason & Annaswamy, IEEE TAC 39(11), 1994, for adaptive
+//! Åström & Hägglund, *Advanced PID Control* (2006), integrator windup
+//! and conditional integration; Kárason & Annaswamy, IEEE TAC 39(11), 1994, for adaptive
 //! laws). `Freeze` holds every parameter (and an integral) while saturated;
 //! `Conditional` holds only a step that would push the command further into
 //! the limit it is at, so that the law can still bring it out.
 //!
-//! **Normalized gradient** (I&S §4.3.2, eq. 4.3.35): the step divided by
+//! **Normalized gradient** (I&S ch. 4, the normalized gradient law): the step divided by
 //! m² = 1 + γ_n ‖φ‖². Since t/(1 + γ_n t²) ≤ 1/(2√γ_n),
 //! |γ_i ε φ_i| / m² ≤ γ_i |ε| / (2√γ_n) for every φ
 //! ([`normalized_step_bound`]): one rate is safe for any regressor size.
@@ -279,9 +279,9 @@ pub fn normalized_step_bound<R: Real>(rate: R, eps: R, gamma_n: R) -> R {
     rate * eps.abs() / (R::TWO * gamma_n.sqrt())
 }
 
-/// The projection band's fraction of each set's scale (L&W's ε): 0.1, the
-/// value of Lavretsky & Wise's examples; the set's inner part Ω₀ is then 90 %
-/// of it.
+/// The projection band's fraction of each set's scale (L&W's ε, which they
+/// leave to the designer): 0.1, a code choice (docs/estimates.md#r3); the
+/// set's inner part Ω₀ is then 90 % of it.
 pub const DEFAULT_PROJECTION_BAND: f64 = 0.1;
 
 #[cfg(test)]
