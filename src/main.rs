@@ -41,6 +41,65 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Fit a model of a rig to its recording (docs/identification.md):
+    /// grey-box physical parameters with 95 % intervals, or black-box
+    /// ARX/OE; validation on held-out data. Writes DIR/identify.json, the
+    /// figure DIR/identify.{svg,png} and (grey-box) DIR/identified.toml, a
+    /// scenario with the fitted plant.
+    Identify {
+        /// The system: maglev or xy-table.
+        system: String,
+        /// The recording (CSV with a header).
+        #[arg(long, value_name = "FILE.csv")]
+        data: PathBuf,
+        /// The column map: role=column[:unit], e.g.
+        /// t=time_s,u=coil_v,y=gap_mm,i=coil_ma (roles t, u, y, i, load).
+        #[arg(long, value_name = "MAP")]
+        columns: String,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// The scenario the initial values come from and identified.toml
+        /// builds on (default maglev-sine-1hz, xy-circle).
+        #[arg(long, value_name = "SCENARIO")]
+        base: Option<String>,
+        /// Override a key of the base scenario (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// `grey` (the system's physical model, default), `arx:NA,NB,NK`
+        /// or `oe:NB,NF,NK`.
+        #[arg(long, default_value = "grey", value_name = "MODEL")]
+        model: String,
+        /// The parameters to fit, comma-separated (default: maglev
+        /// force_constant, plus coil_inductance_h,coil_resistance_ohm when
+        /// voltage-driven; X-Y kt_nm_per_a,inertia_kg_m2,damping_nm_s_per_rad).
+        #[arg(long, value_name = "NAMES")]
+        fit: Option<String>,
+        /// prediction (default: the stabilized one-step predictor) or simulation.
+        #[arg(long, default_value = "prediction")]
+        criterion: String,
+        /// The last fraction of the window held out for validation.
+        #[arg(long, default_value_t = 0.3, value_name = "F")]
+        validate_fraction: f64,
+        /// The sample time (s), if the data have no time column.
+        #[arg(long, value_name = "S")]
+        dt_s: Option<f64>,
+        /// The part of the record to use, START:END in seconds.
+        #[arg(long, value_name = "START:END")]
+        window: Option<String>,
+        /// none, mean or linear (black-box models; default mean).
+        #[arg(long)]
+        detrend: Option<String>,
+        /// Units per role, e.g. y=mm,i=mA (else from the column names).
+        #[arg(long, value_name = "ROLE=UNIT,...")]
+        units: Option<String>,
+        /// maglev: current-amplifier or voltage (default: the base scenario's).
+        #[arg(long)]
+        drive: Option<String>,
+        /// xy-table: the identified axis, x or y.
+        #[arg(long, default_value = "x")]
+        axis: String,
+    },
     /// Analyse a scenario's sampled linear loop: paper A per axis (spectral
     /// radius, margins, crossovers, least-damped mode;
     /// docs/paper-a-xy-table.md#sampled-loop-analysis), paper B the PID
@@ -263,13 +322,25 @@ enum Command {
         /// Seed (default: the scenario's `sim.seed`).
         #[arg(long)]
         seed: Option<u64>,
-        /// Run length in seconds (sets `sim.duration_s`).
+        /// Run length in seconds (sets `sim.duration_s`; shorter than the
+        /// scenario allows, the run is cut and its windowed metrics are null).
         #[arg(long, value_name = "S")]
         duration: Option<f64>,
         /// On a missed deadline or a lost measurement: end the run, hold the
         /// last command, or skip the slot.
         #[arg(long, default_value = "halt", value_parser = ["halt", "hold", "skip"])]
         on_overrun: String,
+        /// Under hold or skip: end the run after more than N deadline misses
+        /// within one second (default: 5 % of a second's samples, 50 at 1 kHz).
+        #[arg(long, value_name = "N")]
+        max_misses: Option<u32>,
+        /// End the run after N rejected measurements in a row (non-finite,
+        /// out of the rig's range, replayed).
+        #[arg(long, default_value_t = 2, value_name = "N")]
+        max_rejects: u32,
+        /// Wait this long for the rig process to answer (s).
+        #[arg(long, default_value_t = 5.0, value_name = "S")]
+        connect_timeout: f64,
         /// Do not ask for SCHED_FIFO and mlockall.
         #[arg(long)]
         no_rt_priority: bool,
@@ -281,7 +352,7 @@ enum Command {
         fail_on_fault: bool,
     },
     /// Serve a scenario's simulated rig over UDP for `neuroctl rt`: one
-    /// measurement per command packet (the protocol: README, "Real time").
+    /// measurement per command packet (the protocol: docs/realtime.md).
     Rig {
         /// A built-in scenario name or a TOML file.
         scenario: String,
@@ -314,6 +385,7 @@ mod args;
 mod claims_cmd;
 mod design_cmd;
 mod fmu_cmd;
+mod identify_cmd;
 mod linearize_cmd;
 mod outdir;
 mod plot_cmd;
@@ -394,6 +466,41 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             })
         }
         Command::SweepMerge { dirs, out } => sweep_cmd::merge(&dirs, &out),
+        Command::Identify {
+            system,
+            data,
+            columns,
+            out,
+            base,
+            set,
+            model,
+            fit,
+            criterion,
+            validate_fraction,
+            dt_s,
+            window,
+            detrend,
+            units,
+            drive,
+            axis,
+        } => identify_cmd::run(identify_cmd::IdentifyArgs {
+            system,
+            data,
+            columns,
+            out,
+            base,
+            set,
+            model,
+            fit,
+            criterion,
+            validate_fraction,
+            dt_s,
+            window,
+            detrend,
+            units,
+            drive,
+            axis,
+        }),
         Command::Fmu { controller, out, set, lib, list } => {
             fmu_cmd::run(&controller, out.as_deref(), &set, lib.as_deref(), list)
         }
@@ -440,6 +547,9 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             seed,
             duration,
             on_overrun,
+            max_misses,
+            max_rejects,
+            connect_timeout,
             no_rt_priority,
             out,
             fail_on_fault,
@@ -451,6 +561,9 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
             seed,
             duration,
             on_overrun,
+            max_misses,
+            max_rejects,
+            connect_timeout,
             no_rt_priority,
             out,
             fail_on_fault,
