@@ -577,8 +577,34 @@ fn fmt_opt(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.5}")).unwrap_or_else(|| "N/A".into())
 }
 
+/// The first line of `run`'s summary: the run's status and, for paper B's
+/// runs, what was held — "4 of 7 levels held; lost: 3, 2, 1 mm" or "sine
+/// held" — since a run without a fault (`status` "ok") can still lose levels.
+pub(crate) fn headline(r: &RunResult) -> String {
+    let m = &r.metrics;
+    let run = if r.status == "ok" { "no fault".to_string() } else { r.status.to_string() };
+    let held = if let Some(levels) = m.get("levels").and_then(|l| l.as_array()) {
+        let lost: Vec<String> =
+            levels.iter().filter(|l| l["status"] != "ok").map(|l| l["gap_mm"].to_string()).collect();
+        let n = levels.len();
+        let mut s = format!("{} of {n} level{} held", n - lost.len(), if n == 1 { "" } else { "s" });
+        if !lost.is_empty() {
+            s.push_str(&format!("; lost: {} mm", lost.join(", ")));
+        }
+        Some(s)
+    } else if m.get("freq_hz").is_some() {
+        Some(if m["status"] == "ok" { "sine held".to_string() } else { "sine lost".to_string() })
+    } else {
+        None
+    };
+    match held {
+        Some(h) => format!("{} with {} (seed {}): {h} ({run})", r.scenario, r.controller, r.seed),
+        None => format!("{} with {} (seed {}): {}", r.scenario, r.controller, r.seed, r.status),
+    }
+}
+
 fn print_summary(r: &RunResult, wall_s: f64, sim_s: f64, out: &Path, with_trace: bool) {
-    say!("{} with {} (seed {}): {}", r.scenario, r.controller, r.seed, r.status);
+    say!("{}", headline(r));
     if let Some(f) = &r.fault {
         say!("  fault: {f}");
     }

@@ -533,3 +533,49 @@ fn an_edited_shown_file_re_derives_its_computed_values_as_set_does() {
     assert_eq!(body(&via_file), body(&via_set));
     assert!(via_set.contains("# initial_current_a = 3.96"), "{via_set}");
 }
+
+#[test]
+fn run_says_how_many_levels_held_and_a_lost_level_has_no_step_metrics() {
+    // pid holds 7 mm and loses 1 mm (its sampled loop is unstable there:
+    // `neuroctl design maglev-positioning`).
+    let dir = tmp("levels-held");
+    let o = neuroctl(&[
+        "run",
+        "maglev-positioning",
+        "--controller",
+        "pid",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "reference.positioning.levels_mm=[7.0, 1.0]",
+        "--set",
+        "reference.positioning.hold_s=1.5",
+        "--set",
+        "reference.positioning.ramp_s=0.3",
+        "--set",
+        "reference.positioning.descent_s=0.5",
+        "--set",
+        "metrics.settle_window_s=0.5",
+        "--set",
+        "sim.duration_s=5.0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = read_json(&dir.join("result.json"));
+    assert_eq!(r["status"], "ok", "the run itself did not fault: {r}");
+    let levels = r["metrics"]["levels"].as_array().unwrap();
+    let held = levels.iter().filter(|l| l["status"] == "ok").count();
+    assert!(held > 0 && held < levels.len(), "one level held, one lost: {r}");
+    let text = stdout(&o);
+    let first = text.lines().next().unwrap();
+    assert!(first.contains(&format!("{held} of {} levels held", levels.len())), "{first}");
+    assert!(first.contains("lost: 1.0 mm") && !first.contains("7.0"), "{first}");
+    for l in levels {
+        let lost = l["status"] != "ok";
+        for k in ["overshoot_pct", "rise_time_s", "settling_time_s", "iae", "ise"] {
+            assert_eq!(l[k].is_null(), lost, "{k}: {l}");
+        }
+    }
+    // The lost level's row prints no step metrics.
+    let row = text.lines().find(|l| l.trim_start().starts_with("1.0 ")).unwrap();
+    assert_eq!(row.matches("N/A").count(), 6, "{row}");
+}

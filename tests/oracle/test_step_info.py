@@ -126,6 +126,10 @@ def test_real_positioning_levels(cli, controller):
     t = tr["t_s"]
     for i, ((level, _, end), ours) in enumerate(zip(holds, levels)):
         assert ours["gap_mm"] == level
+        if ours["status"] != "ok":
+            # A lost level has no held step: no step metrics to compare.
+            assert all(ours[k] is None for k in ("overshoot_pct", "rise_time_s", "settling_time_s", "iae", "ise"))
+            continue
         y_initial, t0 = (p["start_mm"], p["initial_hold_s"]) if i == 0 else (holds[i - 1][0], holds[i - 1][2])
         # The metric windows' rule: t_k + T/2 inside [t0, end].
         k = (t + 0.5 * dt >= t0) & (t + 0.5 * dt <= end)

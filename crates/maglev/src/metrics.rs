@@ -23,9 +23,10 @@
 //!    `limit_cycle_pp_mm` (`"limit-cycle"`): a sustained oscillation, even
 //!    one that stays inside the bound.
 //!
-//! A failed level has `null` errors; `peak_to_peak_mm` is reported whenever
-//! the window has samples, so the verdict can be re-judged with another
-//! bound.
+//! A failed level has `null` errors and `null` step metrics (overshoot,
+//! rise and settling times, IAE, ISE: a level that was not held has no step
+//! response to measure); `peak_to_peak_mm` is reported whenever the window
+//! has samples, so the verdict can be re-judged with another bound.
 //!
 //! **Mechanism** (`rbf-pid` only, `null` for fixed gains): over each whole
 //! hold [start, end] (the sine: its window), the means of the identified
@@ -92,7 +93,8 @@ pub struct LevelMetric {
     /// The step from the previous level to this one, over the ramp and the
     /// hold, on the true gap ([`neuroctl_analysis::step_info`]): `overshoot_pct`,
     /// `rise_time_s`, `settling_time_s`, `iae` (mm·s), `ise` (mm²·s);
-    /// all `null` for a faulted run.
+    /// all `null` for a failed level (a faulted run's included): a level
+    /// that was not held has no step response to measure.
     #[serde(flatten)]
     pub step: StepMetrics,
 }
@@ -299,6 +301,12 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace, tuned: bool) -> MaglevM
                     };
                     let j = judge(trace, s, h.end_s - s.metrics.settle_window_s, h.end_s);
                     let v = j.verdict();
+                    // A lost level has no step response: no step metrics.
+                    let step = if j.result.is_ok() {
+                        level_step(trace, s, from_s, h.end_s, from_mm, h.level_mm)
+                    } else {
+                        StepMetrics::NONE
+                    };
                     LevelMetric {
                         gap_mm: h.level_mm,
                         status: v.status,
@@ -308,7 +316,7 @@ pub fn maglev_metrics(s: &MaglevScenario, trace: &Trace, tuned: bool) -> MaglevM
                         ss_max_sq_err_true_mm2: v.ss_max_sq_err_true_mm2,
                         peak_to_peak_mm: j.peak_to_peak_mm,
                         mechanism: mech(h.start_s, h.end_s),
-                        step: level_step(trace, s, from_s, h.end_s, from_mm, h.level_mm),
+                        step,
                     }
                 })
                 .collect();
@@ -556,6 +564,33 @@ mod tests {
         let v = serde_json::to_value(&l).unwrap();
         for k in ["overshoot_pct", "rise_time_s", "settling_time_s", "iae", "ise"] {
             assert!(v[k].is_number(), "{k}: {v}");
+        }
+    }
+
+    #[test]
+    fn a_lost_level_carries_no_step_metrics() {
+        // The same first-order step, held, has every step metric; with the
+        // ball at the magnet for one sample of the window the level is lost
+        // and has none (the response it would measure is not a held step).
+        let s = scenario();
+        let gap = |k: usize| if k < 500 { 8.0 } else { 7.0 + (-((k - 500) as f64) * s.sim.dt_s / 0.05).exp() };
+        let held = level(&s, &trace(&s, |k, row| row[col("gap")] = gap(k)));
+        assert_eq!(held.status, "ok", "{held:?}");
+        let lost = level(
+            &s,
+            &trace(&s, |k, row| {
+                row[col("gap")] = if k == LAST_IN { 0.5 * s.metrics.contact_margin_mm } else { gap(k) };
+            }),
+        );
+        assert_eq!((lost.status, lost.failure), ("failed", Some("magnet")), "{lost:?}");
+        let fields = |l: &LevelMetric| {
+            [l.step.overshoot_pct, l.step.rise_time_s, l.step.settling_time_s, l.step.iae, l.step.ise]
+        };
+        assert!(fields(&held).iter().all(Option::is_some), "{held:?}");
+        assert!(fields(&lost).iter().all(Option::is_none), "{lost:?}");
+        let v = serde_json::to_value(&lost).unwrap();
+        for k in ["overshoot_pct", "rise_time_s", "settling_time_s", "iae", "ise"] {
+            assert!(v[k].is_null(), "{k}: {v}");
         }
     }
 
