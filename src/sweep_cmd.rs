@@ -68,8 +68,7 @@ fn kept_samples(
         let bad = |why: String| bad_input(anyhow!("--resume: {shown}, line {}: {why}", i + 1));
         let r: SampleResult = serde_json::from_str(line).map_err(|e| bad(format!("not a sample ({e})")))?;
         let p = planned.get(&r.index).ok_or_else(|| bad(format!("sample {} is not one of this sweep's", r.index)))?;
-        let params: BTreeMap<String, f64> = p.params.iter().cloned().collect();
-        if r.params != params {
+        if !sweep::matches_plan(&r, p) {
             return Err(bad(format!("sample {} has other parameter values than its plan", r.index)));
         }
         if !seen.insert(r.index) {
@@ -125,7 +124,7 @@ fn print_summary(output: &SweepOutput) {
                     st.count
                 )
             }
-            None => say!("{k:<34} {:>12}", "N/A"),
+            None => say!("{k:<34} {:>12}  (no sample has a value: every one failed there)", "N/A"),
         }
     }
     say!(
@@ -258,7 +257,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u8, Failure> {
             serde_json::from_str(&text).map_err(|e| bad_input(anyhow!("{}: not a sweep.json ({e})", p.display())))?;
         parts.push((d.display().to_string(), part));
     }
-    let merged = sweep::merge(parts).map_err(bad_input)?;
+    let merged = sweep::merge(parts, &neuroctl_systems::REGISTRY).map_err(bad_input)?;
     let same = |d: &Path| d.canonicalize().ok().zip(out.canonicalize().ok()).is_some_and(|(a, b)| a == b);
     if let Some(d) = dirs.iter().find(|d| same(d)) {
         return Err(bad_input(anyhow::anyhow!(

@@ -502,3 +502,23 @@ fn a_bad_argument_is_one_line_not_a_usage_dump() {
         rejects(args, &["error"]);
     }
 }
+
+#[test]
+fn resume_refuses_an_oversized_samples_file_by_its_size_before_reading_it() {
+    let dir = tmp("resume-huge");
+    let out = dir.join("sweep");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::File::create(out.join("samples.jsonl")).unwrap().set_len(3 << 30).unwrap();
+    let args = [
+        "sweep",
+        "maglev-sine-1hz",
+        "--vary",
+        "plant.mass_kg=scale:0.9:1.1",
+        "--samples",
+        "2",
+        "--resume",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    rejects(&args, &["--resume", "samples.jsonl", "3 GiB", "1 GiB limit"]);
+}

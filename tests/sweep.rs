@@ -284,3 +284,95 @@ fn an_interrupted_sweep_keeps_whole_samples_and_a_resume_finishes_it_as_one_run_
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn sweep_merge_refuses_a_shard_whose_sample_values_were_edited() {
+    let shards: Vec<PathBuf> = (0..2).map(|i| tmp(&format!("edited{i}"))).collect();
+    for (i, d) in shards.iter().enumerate() {
+        let o = sweep(&["--shard", &format!("{i}/2")], d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let merge = |out: &std::path::Path| {
+        let mut args = vec!["sweep-merge"];
+        let names: Vec<String> = shards.iter().map(|d| d.to_str().unwrap().to_string()).collect();
+        args.extend(names.iter().map(String::as_str));
+        args.extend(["--out", out.to_str().unwrap()]);
+        neuroctl(&args)
+    };
+    assert!(merge(&tmp("edited-ok")).status.success(), "the shards as written merge");
+    // Edit one sample's drawn mass in shard 1, as --resume would see it.
+    let path = shards[1].join("sweep.json");
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let sample = &mut doc["samples"][0];
+    let index = sample["index"].as_u64().unwrap();
+    let mass = sample["params"]["plant.mass_kg"].as_f64().unwrap();
+    sample["params"]["plant.mass_kg"] = serde_json::json!(mass * 1.5);
+    std::fs::write(&path, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    let out = tmp("edited-merged");
+    let o = merge(&out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("sample {index} has other parameter values than the sweep's plan")), "{err}");
+    assert!(!out.join("sweep.json").exists(), "nothing merged");
+}
+
+#[test]
+fn sweep_metrics_are_only_numbers_and_sweep_csv_says_what_json_says() {
+    // pid on the short 10 Hz sine holds it at k_p = 9, loses it without a
+    // fault at 16 (|r − y| beyond the bound) and faults at 30; the sine's
+    // `failure` is text, its `mechanism` null for fixed gains.
+    let out = tmp("numeric");
+    let o = neuroctl(&[
+        "sweep",
+        "maglev-sine-10hz",
+        "--controller",
+        "pid",
+        "--vary",
+        "controller.gains.kp=list:9,16,30",
+        "--grid",
+        "--set",
+        "sim.duration_s=3.5",
+        "--set",
+        "metrics.settle_s=0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    let metrics: Vec<&String> = doc["summary"]["metrics"].as_object().unwrap().keys().collect();
+    assert!(!metrics.is_empty());
+    let samples = doc["samples"].as_array().unwrap();
+    for m in &metrics {
+        // A metric is a number (or null) in every sample and a number in one.
+        assert!(
+            samples.iter().all(|s| s["metrics"][m.as_str()].is_number() || s["metrics"][m.as_str()].is_null()),
+            "{m}"
+        );
+        assert!(samples.iter().any(|s| s["metrics"][m.as_str()].is_number()), "{m}");
+        assert!(out.join(format!("figures/sweep-{m}.png")).exists(), "{m}");
+    }
+    for text_field in ["failure", "mechanism", "reason", "status"] {
+        assert!(!metrics.iter().any(|m| m.as_str() == text_field), "{text_field} is not a metric");
+        assert!(!out.join(format!("figures/sweep-{text_field}.png")).exists(), "{text_field}");
+    }
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(!stdout.lines().any(|l| l.split_whitespace().nth(1) == Some("N/A")), "{stdout}");
+    // sweep.csv: each row's failure column is the sample's sweep.json failure.
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let mut rows = csv.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let (status, failure) =
+        (header.iter().position(|h| *h == "status").unwrap(), header.iter().position(|h| *h == "failure").unwrap());
+    let (mut lost, mut lost_without_fault) = (0, 0);
+    for (row, s) in rows.zip(samples) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[status], s["status"].as_str().unwrap());
+        let want = s["metrics"]["failure"].as_str().unwrap_or("");
+        assert_eq!(cells[failure], want, "{row}");
+        lost += usize::from(!want.is_empty());
+        lost_without_fault += usize::from(!want.is_empty() && cells[status] == "ok");
+    }
+    assert!(lost > 0 && lost < samples.len(), "some samples held and some lost: {csv}");
+    assert!(lost_without_fault > 0, "a sample with status ok that lost the sine: {csv}");
+}

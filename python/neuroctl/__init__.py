@@ -211,7 +211,9 @@ class SweepResult:
         overrides, sizes), samples (one dict per sample: index, params,
         status, reason, metrics), summary (per-metric count, min, median,
         p95, max; fault and failed fractions), table (the ``sweep.csv``
-        columns: index, varied keys, status, flattened metrics; NumPy arrays).
+        columns: index, varied keys, status, failure (what the sample lost,
+        e.g. ``limit-cycle@3mm``; empty when nothing), flattened metrics;
+        NumPy arrays).
     """
 
     __slots__ = ("scenario", "controller", "seed", "spec", "samples", "summary", "table", "_doc")
@@ -225,7 +227,8 @@ class SweepResult:
         self.samples: List[Dict[str, Any]] = doc["samples"]
         self.summary: Dict[str, Any] = doc["summary"]
         self.table: Dict[str, np.ndarray] = {
-            k: (np.asarray(v) if k != "status" else np.asarray(v, dtype=object)) for k, v in table.items()
+            k: (np.asarray(v, dtype=object) if k in ("status", "failure") else np.asarray(v))
+            for k, v in table.items()
         }
 
     def to_dict(self) -> Dict[str, Any]:

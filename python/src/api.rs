@@ -188,8 +188,9 @@ pub fn sweep<'py>(
     Ok((json_to_py(py, &doc)?, table(py, &output)?))
 }
 
-/// The `sweep.csv` table as columns: index, the varied keys, status, and
-/// every summarized metric (NaN where a sample has none).
+/// The `sweep.csv` table as columns: index, the varied keys, status,
+/// failure (what the sample lost, empty when nothing), and every summarized
+/// metric (NaN where a sample has none).
 fn table<'py>(py: Python<'py>, output: &SweepOutput) -> PyResult<Bound<'py, PyDict>> {
     let mut keys: Vec<String> = output.samples.iter().flat_map(|s| s.params.keys().cloned()).collect();
     keys.sort();
@@ -204,6 +205,7 @@ fn table<'py>(py: Python<'py>, output: &SweepOutput) -> PyResult<Bound<'py, PyDi
         )?;
     }
     out.set_item("status", output.samples.iter().map(|s| s.status.clone()).collect::<Vec<_>>())?;
+    out.set_item("failure", output.samples.iter().map(sw::failure_text).collect::<Vec<_>>())?;
     let flat: Vec<BTreeMap<String, Option<f64>>> =
         output.samples.iter().map(|s| sw::flatten(&s.metrics).into_iter().collect()).collect();
     for m in &metrics {

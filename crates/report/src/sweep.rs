@@ -93,7 +93,8 @@ pub fn figures(out: &SweepOutput) -> Vec<Figure> {
                 });
             }
             if !bad_x.is_empty() {
-                // Failures: at their parameters (two keys) or on the axis floor.
+                // Failures: at their parameters (two keys) or, with no value
+                // to plot against one key, at the lowest value.
                 let floor = ok_y.iter().cloned().fold(f64::INFINITY, f64::min);
                 let y: Vec<f64> = bad_y
                     .iter()
@@ -107,8 +108,10 @@ pub fn figures(out: &SweepOutput) -> Vec<Figure> {
                         }
                     })
                     .collect();
+                // The legend says where they are drawn.
+                let place = if keys.len() >= 2 { "at their parameters" } else { "no value: drawn at the lowest value" };
                 series.push(Series {
-                    label: format!("failed ({}), drawn at the axis floor", bad_x.len()),
+                    label: format!("failed ({}), {place}", bad_x.len()),
                     x: bad_x.clone(),
                     y,
                     color: 2,

@@ -424,6 +424,13 @@ pub fn shard_range(total: usize, (i, n): (usize, usize)) -> std::ops::Range<usiz
     (i * total / n)..((i + 1) * total / n)
 }
 
+/// True when a finished sample's varied values are exactly those its plan
+/// drew (a resumed sweep's kept samples and a merge's shards are checked
+/// so: an edited value is refused, not carried into the result).
+pub fn matches_plan(r: &SampleResult, p: &PlannedSample) -> bool {
+    r.index == p.index && r.params.len() == p.params.len() && p.params.iter().all(|(k, v)| r.params.get(k) == Some(v))
+}
+
 /// One sample's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SampleResult {
@@ -499,8 +506,18 @@ pub fn run_sample(spec: &SweepSpec, template: &Result<ScenarioTemplate, String>,
     }
 }
 
+/// The fields of a result's metrics that are not summarized: text
+/// (`status`, `reason`, `failure`, `rate_set`), objects (`mechanism`) and
+/// the run's settings (`samples`, `periods`, `freq_hz`). A text or object
+/// field is `null` when it has nothing to say (`failure` of a held sine,
+/// `mechanism` of fixed gains), which the JSON cannot tell from a missing
+/// number: they are named here.
+pub const NOT_METRICS: &[&str] =
+    &["samples", "periods", "freq_hz", "reason", "status", "rate_set", "failure", "mechanism"];
+
 /// The numeric metrics of one result, flattened: `levels` become
-/// `ss_max_sq_err_mm2@Nmm`; `None` where the metric is absent.
+/// `ss_max_sq_err_mm2@Nmm`; `None` where the metric is absent. Only numbers
+/// and `null`s: text, objects and [`NOT_METRICS`] are left out.
 pub fn flatten(metrics: &serde_json::Value) -> Vec<(String, Option<f64>)> {
     let mut out = Vec::new();
     let Some(obj) = metrics.as_object() else { return out };
@@ -510,13 +527,45 @@ pub fn flatten(metrics: &serde_json::Value) -> Vec<(String, Option<f64>)> {
                 let gap = l["gap_mm"].as_f64().unwrap_or(f64::NAN);
                 out.push((format!("ss_max_sq_err_mm2@{gap}mm"), l["ss_max_sq_err_mm2"].as_f64()));
             }
-        } else if ["samples", "periods", "freq_hz", "reason", "status", "rate_set"].contains(&k.as_str()) {
+        } else if NOT_METRICS.contains(&k.as_str()) {
             continue;
         } else if v.is_number() || v.is_null() {
             out.push((k.clone(), v.as_f64()));
         }
     }
     out
+}
+
+/// The keys of `metrics` that hold something other than a number or
+/// `null` (text, an object, an array, a boolean): never a metric, even
+/// where another sample has `null` there.
+fn non_numeric_keys(metrics: &serde_json::Value) -> impl Iterator<Item = &String> {
+    metrics.as_object().into_iter().flatten().filter(|(_, v)| !(v.is_number() || v.is_null())).map(|(k, _)| k)
+}
+
+/// What a sample lost, as `sweep.csv`'s `failure` column gives it: empty
+/// when it held everything; `fault` or `invalid` for such a run (the
+/// reason is in sweep.json); the sine's failure key (`limit-cycle`, …); for
+/// positioning the failed levels as `KEY@Nmm`, space-separated
+/// (`limit-cycle@3mm magnet@2mm`). Non-empty exactly when [`failed`].
+pub fn failure_text(s: &SampleResult) -> String {
+    if s.status != "ok" {
+        return s.status.clone();
+    }
+    let m = &s.metrics;
+    let key = |v: &serde_json::Value| v["failure"].as_str().unwrap_or("failed").to_string();
+    if let Some(levels) = m.get("levels").and_then(|l| l.as_array()) {
+        let lost: Vec<String> = levels
+            .iter()
+            .filter(|l| l["status"] != "ok")
+            .map(|l| format!("{}@{}mm", key(l), l["gap_mm"].as_f64().unwrap_or(f64::NAN)))
+            .collect();
+        return lost.join(" ");
+    }
+    if m.get("status").and_then(|v| v.as_str()).is_some_and(|v| v != "ok") {
+        return key(m);
+    }
+    String::new()
 }
 
 /// True when the sample faulted, was invalid, or failed a level or a sine.
@@ -587,6 +636,11 @@ pub fn summarize(samples: &[SampleResult]) -> Summary {
             }
         }
     }
+    for s in samples {
+        for k in non_numeric_keys(&s.metrics) {
+            values.remove(k);
+        }
+    }
     let n = samples.len().max(1) as f64;
     Summary {
         metrics: values.into_iter().map(|(k, v)| (k, stats(&v))).collect(),
@@ -632,7 +686,9 @@ impl SweepOutput {
         }
     }
 
-    /// `sweep.csv`: one row per sample — index, params, status, metrics.
+    /// `sweep.csv`: one row per sample — index, params, status (the run's:
+    /// `ok`, `fault` or `invalid`), failure ([`failure_text`]: what it
+    /// lost), then the summarized metrics.
     pub fn to_csv(&self) -> String {
         let mut keys: Vec<String> = self.samples.iter().flat_map(|s| s.params.keys().cloned()).collect();
         keys.sort();
@@ -643,6 +699,7 @@ impl SweepOutput {
         let mut header = vec!["index".to_string()];
         header.extend(keys.iter().cloned());
         header.push("status".into());
+        header.push("failure".into());
         header.extend(metrics.iter().cloned());
         let _ = w.write_record(&header);
         for s in &self.samples {
@@ -650,6 +707,7 @@ impl SweepOutput {
             let mut row = vec![s.index.to_string()];
             row.extend(keys.iter().map(|k| s.params.get(k).map(|v| v.to_string()).unwrap_or_default()));
             row.push(s.status.clone());
+            row.push(failure_text(s));
             row.extend(
                 metrics.iter().map(|m| flat.get(m).copied().flatten().map(|v| v.to_string()).unwrap_or_default()),
             );
@@ -675,13 +733,15 @@ pub fn planned_total(spec: &SweepSpec) -> usize {
 /// Merges shard outputs, each named (its directory) for the messages, into
 /// the whole sweep. They must be exactly the shards 0 … N−1 of one sweep:
 /// the same spec (scenario, controller, `--set`, `--vary`, sizes, seed),
-/// each labelled `I/N` with the same N, every I once, and each holding
-/// exactly the samples of its slice.
-pub fn merge(parts: Vec<(String, SweepOutput)>) -> Result<SweepOutput, SweepError> {
+/// each labelled `I/N` with the same N, every I once, each holding exactly
+/// the samples of its slice, and every sample's varied values those of the
+/// sweep's plan (planned again here, with `registry`, as `--resume` does).
+pub fn merge(parts: Vec<(String, SweepOutput)>, registry: &'static Registry) -> Result<SweepOutput, SweepError> {
     let bad = |m: String| SweepError::Args(m);
     let (first_name, first) = parts.first().ok_or_else(|| bad("sweep-merge needs at least one shard".into()))?;
     let spec = first.spec.clone();
-    let total = planned_total(&spec);
+    let planned = plan(&spec, registry).map_err(|e| bad(format!("{first_name}: its sweep cannot be planned: {e}")))?;
+    let total = planned.len();
     let mut count = None;
     let mut seen: BTreeMap<usize, &str> = BTreeMap::new();
     let mut samples: Vec<SampleResult> = Vec::new();
@@ -713,6 +773,13 @@ pub fn merge(parts: Vec<(String, SweepOutput)>) -> Result<SweepOutput, SweepErro
                 want.len(),
                 want.start,
                 want.end
+            )));
+        }
+        if let Some(r) = p.samples.iter().find(|r| !matches_plan(r, &planned[r.index])) {
+            return Err(bad(format!(
+                "{name} (shard {i}/{n}): sample {} has other parameter values than the sweep's plan: it was edited \
+                 (rerun the shard)",
+                r.index
             )));
         }
         samples.try_reserve(p.samples.len()).map_err(|_| bad("out of memory merging the shards".into()))?;
@@ -803,6 +870,67 @@ mod tests {
         assert!((s.failed_fraction - 0.5).abs() < 1e-12);
         let st = s.metrics["ss_max_sq_err_mm2@1mm"].clone().unwrap();
         assert_eq!((st.count, st.min, st.median, st.max), (2, 1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn only_numbers_are_metrics_and_the_csv_says_what_each_sample_lost() {
+        // A sine result as the maglev system writes it: `failure` and
+        // `mechanism` are null when there is nothing to say, text or an
+        // object otherwise; a number absent where the sine failed is null.
+        let sine = |i: usize, failure: Option<&str>, err: Option<f64>, mech: serde_json::Value| SampleResult {
+            index: i,
+            params: BTreeMap::from([("plant.mass_kg".to_string(), 0.8)]),
+            status: "ok".into(),
+            reason: None,
+            metrics: serde_json::json!({
+                "freq_hz": 1.0, "periods": 5, "status": if failure.is_some() { "failed" } else { "ok" },
+                "reason": failure.map(|f| format!("{f}: why")), "failure": failure, "mechanism": mech,
+                "ss_max_sq_err_mm2": err, "peak_to_peak_mm": 0.1, "rate_set": null,
+            }),
+        };
+        let held =
+            [sine(0, None, Some(1e-3), serde_json::Value::Null), sine(1, None, Some(2e-3), serde_json::Value::Null)];
+        let out = SweepOutput::new(&spec_for_csv(), held.to_vec(), None);
+        let keys: Vec<&String> = out.summary.metrics.keys().collect();
+        assert_eq!(keys, ["peak_to_peak_mm", "ss_max_sq_err_mm2"], "null text fields are not metrics");
+        let mut samples = held.to_vec();
+        samples.push(sine(2, Some("limit-cycle"), None, serde_json::json!({"samples": 3})));
+        let out = SweepOutput::new(&spec_for_csv(), samples, None);
+        let keys: Vec<&String> = out.summary.metrics.keys().collect();
+        assert_eq!(keys, ["peak_to_peak_mm", "ss_max_sq_err_mm2"]);
+        // Every summarized metric has a value in some sample.
+        assert!(out.summary.metrics.values().all(|s| s.as_ref().is_some_and(|s| s.count > 0)));
+        // sweep.csv: the run's status, what was lost, the numbers.
+        let csv = out.to_csv();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows[0], "index,plant.mass_kg,status,failure,peak_to_peak_mm,ss_max_sq_err_mm2");
+        assert_eq!(rows[1], "0,0.8,ok,,0.1,0.001");
+        assert_eq!(rows[3], "2,0.8,ok,limit-cycle,0.1,");
+        // Positioning: the lost levels by key and gap; a fault as such.
+        let level = |gap: f64, failure: Option<&str>| serde_json::json!({"gap_mm": gap, "status": if failure.is_some() { "failed" } else { "ok" }, "failure": failure});
+        let pos = SampleResult {
+            metrics: serde_json::json!({"levels": [level(7.0, None), level(3.0, Some("limit-cycle")), level(2.0, Some("magnet"))]}),
+            ..sine(3, None, None, serde_json::Value::Null)
+        };
+        assert_eq!(failure_text(&pos), "limit-cycle@3mm magnet@2mm");
+        assert!(failed(&pos));
+        let faulted = SampleResult { status: "fault".into(), ..pos.clone() };
+        assert_eq!(failure_text(&faulted), "fault");
+        for s in &out.samples {
+            assert_eq!(failure_text(s).is_empty(), !failed(s), "{s:?}");
+        }
+    }
+
+    fn spec_for_csv() -> SweepSpec {
+        SweepSpec {
+            scenario: "s".into(),
+            controller: "c".into(),
+            set: Vec::new(),
+            vary: vec![parse_vary("plant.mass_kg=uniform:0.6:0.9").unwrap()],
+            samples: 3,
+            grid: false,
+            seed: 1,
+        }
     }
 
     /// Log-uniform draws: inside [lo, hi], and ln x uniform (each decade of
