@@ -178,24 +178,84 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
     })
     .with_context(|| format!("cannot write {}", path.display()))
     .map_err(internal)?;
-    progress.finish(&format!("{} figures", report.figures.len()));
+    let figures = Figures {
+        total: report.figures.len() + report.ledger.as_ref().map_or(0, |l| l.figures.len()),
+        of_claims: report.ledger.as_ref().map_or(0, |l| l.figures.len()),
+    };
+    progress.finish(&figures.to_string());
     progress.close();
 
-    for s in &report.sections {
-        say!("{}", s.table.to_markdown());
+    // A short summary (the tables are in report.md / report.html).
+    let results: Vec<&neuroctl_sim::RunResult> = experiments.iter().map(|e| &e.result).collect();
+    let verdicts: Vec<&str> = ledger.claims.iter().map(|c| c.verdict.as_str()).collect();
+    for line in summary_lines(&results, &verdicts, report.sections.len() + report.studies.len(), figures, out) {
+        say!("{line}");
     }
-    crate::claims_cmd::print_ledger(&ledger);
-    let faults = experiments.iter().filter(|e| e.result.status == "fault").count();
-    say!(
-        "{} experiments ({} faulted), {} claims, {} figures; wrote {}/results.json, report.html, report.md, claims/, traces/, figures/",
-        experiments.len(),
-        faults,
-        ledger.claims.len(),
-        report.figures.len() + report.ledger.as_ref().map_or(0, |l| l.figures.len()),
-        out.display()
-    );
     say!("wall time {:.2} s", started.elapsed().as_secs_f64());
     Ok(0)
+}
+
+/// How many figures a reproduce wrote, and how many of them are the claims'.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Figures {
+    /// Every figure.
+    pub total: usize,
+    /// The claims ledger's (one per claim).
+    pub of_claims: usize,
+}
+
+impl std::fmt::Display for Figures {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} figures ({} of the claims)", self.total, self.of_claims)
+    }
+}
+
+/// The terminal summary of a reproduce: the experiments with every faulted
+/// one named (scenario, controller, reason), the claims' verdicts counted,
+/// where the tables and figures are, and what was written.
+pub fn summary_lines(
+    results: &[&neuroctl_sim::RunResult],
+    verdicts: &[&str],
+    tables: usize,
+    figures: Figures,
+    out: &Path,
+) -> Vec<String> {
+    let faulted: Vec<&&neuroctl_sim::RunResult> = results.iter().filter(|r| r.status == "fault").collect();
+    let mut lines = vec![format!(
+        "{} experiments, {} faulted{}",
+        results.len(),
+        faulted.len(),
+        if faulted.is_empty() { "" } else { ":" }
+    )];
+    for r in &faulted {
+        lines.push(format!(
+            "  {} with {} (seed {}): {}",
+            r.scenario,
+            r.controller,
+            r.seed,
+            r.fault.as_deref().unwrap_or("fault")
+        ));
+    }
+    let mut counts: Vec<(&str, usize)> = Vec::new();
+    for v in verdicts {
+        match counts.iter_mut().find(|(k, _)| k == v) {
+            Some((_, n)) => *n += 1,
+            None => counts.push((v, 1)),
+        }
+    }
+    let counted: Vec<String> = counts.iter().map(|(v, n)| format!("{n} {v}")).collect();
+    lines.push(format!(
+        "{} claims: {} (the ledger: {}/claims/claims.json, `neuroctl claims` prints it)",
+        verdicts.len(),
+        if counted.is_empty() { "none".to_string() } else { counted.join(", ") },
+        out.display()
+    ));
+    lines.push(format!(
+        "{tables} tables, the papers' numbers beside ours, and {figures}: {}/report.html (or report.md)",
+        out.display()
+    ));
+    lines.push(format!("wrote {}/results.json, report.html, report.md, claims/, traces/, figures/", out.display()));
+    lines
 }
 
 /// Every seed of a reproduce job, one statement per line: the experiments'
@@ -229,4 +289,40 @@ fn seed_lines(
         ));
     }
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(scenario: &str, controller: &str, fault: Option<&str>) -> neuroctl_sim::RunResult {
+        neuroctl_sim::RunResult {
+            scenario: scenario.into(),
+            controller: controller.into(),
+            seed: 1,
+            status: if fault.is_some() { "fault" } else { "ok" },
+            fault: fault.map(str::to_string),
+            metrics: serde_json::Value::Null,
+        }
+    }
+
+    #[test]
+    fn the_summary_names_every_faulted_run_and_counts_the_verdicts() {
+        let ok = result("xy-circle", "rrnn-smc", None);
+        let bad = result("xy-window-heavy", "rnn", Some("y actuator saturated for longer than 1 s at t = 4.193 s"));
+        let figures = Figures { total: 46, of_claims: 23 };
+        let lines = summary_lines(&[&ok, &bad], &["holds", "fails", "holds"], 7, figures, Path::new("out"));
+        assert_eq!(lines[0], "2 experiments, 1 faulted:");
+        assert_eq!(
+            lines[1],
+            "  xy-window-heavy with rnn (seed 1): y actuator saturated for longer than 1 s at t = 4.193 s"
+        );
+        assert!(!lines.iter().any(|l| l.contains("xy-circle")), "a run that did not fault is not listed: {lines:?}");
+        assert!(lines[2].starts_with("3 claims: 2 holds, 1 fails"), "{}", lines[2]);
+        assert!(lines.iter().any(|l| l.contains("46 figures (23 of the claims)")), "{lines:?}");
+        // Short: a line per faulted run, four more.
+        assert_eq!(lines.len(), 5);
+        let none = summary_lines(&[&ok], &[], 0, figures, Path::new("out"));
+        assert_eq!(none[0], "1 experiments, 0 faulted");
+    }
 }
