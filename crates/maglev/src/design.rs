@@ -989,7 +989,7 @@ fn gap_json(m: &LoopModel, gains: &PidGains<f64>, gap_mm: f64) -> serde_json::Va
         "crossover_hz": a.phase_margin.map(|g| g.frequency_hz),
         "delay_margin_s": a.delay_margin.map(|d| d.delay_s),
         "delay_margin_samples": a.delay_margin.and_then(|d| d.delay_samples),
-        "sensitivity_peak": a.sensitivity_peak.ms,
+        "sensitivity_peak": a.stable.then_some(a.sensitivity_peak.ms),
         "closed_loop_poles": poles,
         "continuous_gains": gains_json(gains, m.dt_s).1,
         "one_step_sensitivity_mm_per_v": sens,
@@ -1132,7 +1132,11 @@ pub fn report(s: &super::scenario::MaglevScenario) -> String {
         kic,
         kdc
     );
-    let _ = writeln!(out, "Their sampled loop on the scenario's plant (GM: the gain margin nearest 1; delay margin from the gain crossovers):");
+    let _ = writeln!(
+        out,
+        "Their sampled loop on the scenario's plant (GM: the gain margin nearest 1; delay margin from the gain \
+         crossovers; M_s the sensitivity peak; both n/a for an unstable loop, which has no margin):"
+    );
     let _ = writeln!(
         out,
         "  {:>6}  {:>8}  {:>9}  {:>8}  {:>9}  {:>13}  {:>6}  verdict",
@@ -1148,16 +1152,18 @@ pub fn report(s: &super::scenario::MaglevScenario) -> String {
                     (true, Some(d)) => format!("{:.2} samples", d.delay_samples.unwrap_or(f64::NAN)),
                     (true, None) => "inf".into(),
                 };
+                // A sensitivity peak is a margin of a stable loop only.
+                let ms = if a.stable { format!("{:.2}", a.sensitivity_peak.ms) } else { "n/a".into() };
                 let _ = writeln!(
                     out,
-                    "  {:>3} mm  {:>8.4}  {:>9}  {:>8}  {:>9}  {:>13}  {:>6.2}  {}",
+                    "  {:>3} mm  {:>8.4}  {:>9}  {:>8}  {:>9}  {:>13}  {:>6}  {}",
                     y,
                     rho,
                     opt(a.gain_margin.map(|g| g.gain_margin_db), 2),
                     opt(a.phase_margin.map(|g| g.phase_margin_deg), 1),
                     opt(a.phase_margin.map(|g| g.frequency_hz), 1),
                     dm_txt,
-                    a.sensitivity_peak.ms,
+                    ms,
                     if a.stable { "stable" } else { "UNSTABLE" }
                 );
             }

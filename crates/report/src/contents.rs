@@ -187,7 +187,7 @@ fn table1(exps: &[Experiment]) -> Option<Section> {
         use neuroctl_core::control::rrnn_smc::Law;
         let g = |axis, law| neuroctl_xy::design::adaptive_gain(&s, axis, law);
         p.push_str(&format!(
-            "= {:.2} (x) and {:.2} (y) A/(rad/s)/s and Ĥ adds α5 = {} and {} ({:.1} % and {:.1} % more). ",
+            "= {:.2} (x) and {:.2} (y) A/s per rad/s of S and Ĥ adds α5 = {} and {} ({:.1} % and {:.1} % more). ",
             g(0, Law::Rnn),
             g(1, Law::Rnn),
             s.controller.x.alpha[4],

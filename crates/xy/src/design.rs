@@ -81,7 +81,7 @@ pub struct AxisLoopModel {
     pub lambda_per_s: f64,
     /// Cutoff of the ė filter (Hz); `None`: the plain backward difference.
     pub velocity_filter_hz: Option<f64>,
-    /// g, the adaptive integral of S (A per rad/s per s): 0 for `smc-pid`;
+    /// g, the adaptive integral of S (A/s per rad/s of S): 0 for `smc-pid`;
     /// for the network controllers at their initial state (Φ = 0),
     /// [`adaptive_gain`]. The law becomes U_k = K_s S_k + g T Σ_{j<k} S_j.
     pub adaptive_integral_per_s: f64,
@@ -356,7 +356,7 @@ pub struct AxisDesign {
     pub delay_s: f64,
     /// ė filter cutoff (Hz), `None` for the plain difference.
     pub velocity_filter_hz: Option<f64>,
-    /// The adaptive integral gain g of the loop (A per rad/s per s).
+    /// The adaptive integral gain g of the loop (A/s per rad/s of S).
     pub adaptive_integral_per_s: f64,
 }
 
@@ -448,18 +448,18 @@ pub fn report(s: &XyScenario) -> String {
         Err(e) => out.push_str(&format!("analysis failed: {e}\n")),
         Ok(axes) => {
             out.push_str(&format!(
-                "  {:<4} {:>6} {:>5} {:>8} {:>8} {:>7} {:>7} {:>9} {:>7} {:>8} {:>7} {:>7} {:>6}  verdict\n",
+                "  {:<4} {:>6} {:>5} {:>8} {:>8} {:>8} {:>7} {:>9} {:>8} {:>8} {:>7} {:>7} {:>6}  verdict\n",
                 "axis",
                 "K_s",
                 "λ",
                 "radius",
                 "GM (dB)",
-                "at Hz",
+                "f_GM Hz",
                 "K_s max",
                 "low GM dB",
-                "at Hz",
+                "f_low Hz",
                 "PM (deg)",
-                "at Hz",
+                "f_c Hz",
                 "mode Hz",
                 "ζ"
             ));
@@ -467,7 +467,7 @@ pub fn report(s: &XyScenario) -> String {
                 let margin_ok = a.stable && a.gain_margin_db.is_none_or(|g| g >= MIN_GAIN_MARGIN_DB);
                 let none = |v: Option<f64>, p: usize| v.map(|x| format!("{x:.p$}")).unwrap_or_else(|| "none".into());
                 out.push_str(&format!(
-                    "  {:<4} {:>6.3} {:>5.1} {:>8.5} {:>8} {:>7} {:>7} {:>9} {:>7} {:>8} {:>7} {:>7} {:>6}  {}\n",
+                    "  {:<4} {:>6.3} {:>5.1} {:>8.5} {:>8} {:>8} {:>7} {:>9} {:>8} {:>8} {:>7} {:>7} {:>6}  {}\n",
                     a.axis,
                     a.ks,
                     a.lambda_per_s,
@@ -491,14 +491,16 @@ pub fn report(s: &XyScenario) -> String {
                 ));
             }
             out.push_str(
-                "  GM: how far K_s may grow; low GM: how far the loop gain may fall (a deep saturation lowers it \
-                 in effect); radius < 1 and GM >= 3 dB is the stability rule (docs/conventions.md#stability-rule).\n",
+                "  GM: how far K_s may grow, f_GM its phase crossover; low GM: how far the loop gain may fall (a deep \
+                 saturation lowers it in effect), f_low its phase crossover; f_c the gain crossover of the PM; \
+                 radius < 1 and GM >= 3 dB is the stability rule (docs/conventions.md#stability-rule).\n",
             );
         }
     }
     use neuroctl_core::control::rrnn_smc::Law;
     out.push_str(
-        "With the network linearized at its start (Φ = 0: Ŵ adds g ∫S with g = α1 ΣΘ_k², Ĥ adds α5, a bias unit):\n",
+        "With the network linearized at its start (Φ = 0: Ŵ adds g ∫S dt with g = α1 ΣΘ_k², the command's ramp in \
+         A/s per rad/s of S; Ĥ adds α5, a bias unit):\n",
     );
     for (name, law) in [("rnn", Law::Rnn), ("rrnn-smc", Law::RrnnSmc)] {
         match analyze_law(s, law) {
@@ -506,7 +508,7 @@ pub fn report(s: &XyScenario) -> String {
             Ok(axes) => {
                 for a in &axes {
                     out.push_str(&format!(
-                        "  {:<8} {}  g = {:>7.4} A/(rad/s)/s  radius {:.5}  GM {} dB  PM {} deg\n",
+                        "  {:<8} {}  g = {:>7.4} A/s per rad/s  radius {:.5}  GM {} dB  PM {} deg\n",
                         name,
                         a.axis,
                         a.adaptive_integral_per_s,
