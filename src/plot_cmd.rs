@@ -34,7 +34,7 @@ pub fn write_run_figures(
     trace: &Trace,
 ) -> anyhow::Result<Vec<String>> {
     let head = format!("{scenario} with {controller}, seed {seed}{}", if faulted { " (faulted)" } else { "" });
-    let figs = neuroctl_report::run_figures::run_figures(system, trace, &head);
+    let figs = neuroctl_report::run_figures::run_figures(system, controller, trace, &head);
     if figs.is_empty() {
         return Err(anyhow!("no standard figures for the {system} system from this trace's columns"));
     }

@@ -522,3 +522,43 @@ fn resume_refuses_an_oversized_samples_file_by_its_size_before_reading_it() {
     ];
     rejects(&args, &["--resume", "samples.jsonl", "3 GiB", "1 GiB limit"]);
 }
+
+/// A short run folder (result.json and trace.csv) to attack `plot` with.
+fn run_folder(name: &str) -> PathBuf {
+    let dir = tmp(name);
+    let out = dir.join("run");
+    let o = neuroctl(&[
+        "run",
+        "maglev-sine-10hz",
+        "--controller",
+        "pid",
+        "--set",
+        "sim.duration_s=2.0",
+        "--set",
+        "metrics.settle_s=0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    out
+}
+
+#[test]
+fn plot_draws_a_trace_with_a_1e308_row_instead_of_spinning() {
+    let out = run_folder("plot-1e308");
+    let path = out.join("trace.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let (r, g) =
+        (header.iter().position(|h| *h == "ref_gap_mm").unwrap(), header.iter().position(|h| *h == "gap_mm").unwrap());
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mid = lines.len() / 2;
+    let mut cells: Vec<String> = lines[mid].split(',').map(str::to_string).collect();
+    (cells[r], cells[g]) = ("1e308".into(), "-1e308".into());
+    lines[mid] = cells.join(",");
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    // `finish` fails the test if plot is still running after HANG.
+    let o = neuroctl(&["plot", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("figures/run-response.png").exists());
+}

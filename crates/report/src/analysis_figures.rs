@@ -8,11 +8,16 @@
 //!   gain may grow, lower: how far it may fall) drawn as a segment from |L|
 //!   to 0 dB at its phase crossover, the phase margin as a segment from
 //!   −180° to arg L at the gain crossover;
-//! - **Nyquist** (`design-nyquist-<point>`): L(e^{jωT}) for 0 ≤ ω ≤ π/T and
-//!   its mirror image, the −1 point, the unit circle, the phase crossovers
-//!   (at −1/GM) and the gain crossovers, and the shortest distance to −1
-//!   (1/M_s), clipped to a square around the origin that holds the unit
-//!   circle and every real-axis crossing within [`NYQUIST_MAX_EXTENT`];
+//! - **Nyquist** (`design-nyquist-<point>`): (a) L(e^{jωT}) for
+//!   0 ≤ ω ≤ π/T and its mirror image, the −1 point, the unit circle, the
+//!   phase crossovers (at −1/GM) and the gain crossovers, and, for a stable
+//!   loop, the shortest distance to −1 (1/M_s), clipped to a square around
+//!   the origin that holds the unit circle and every real-axis crossing
+//!   within [`NYQUIST_MAX_EXTENT`]; (b) the whole curve with its radius
+//!   compressed to log10(1 + |L|) (angles kept, so it winds around the
+//!   image of −1 as L winds around −1), closed through infinity for an
+//!   integrator, with the Nyquist count N, P and Z = P − N
+//!   ([`nyquist_count`]);
 //! - **pole-zero** (`design-pz-<point>`): the closed-loop poles (×) and the
 //!   open-loop zeros (●) in the z-plane with the unit circle, whole (zeros
 //!   beyond [`PZ_MAX_RADIUS`] are counted, not drawn) and zoomed on z = 1,
@@ -25,7 +30,9 @@
 use std::f64::consts::PI;
 
 use neuroctl_analysis::linear::LinearModels;
-use neuroctl_analysis::{analyze_loop, nyquist, AnalysisError, BodeData, Complex, LoopAnalysis, StateSpace};
+use neuroctl_analysis::{
+    analyze_loop, nyquist, AnalysisError, BodeData, Complex, LoopAnalysis, NyquistData, StateSpace,
+};
 
 use crate::figures::{Axes, Figure, Panel, Series, Style};
 
@@ -39,8 +46,6 @@ pub const NYQUIST_MAX_EXTENT: f64 = 20.0;
 /// The Nyquist plot's half-width is at least this (the unit circle and −1
 /// with room around them).
 pub const NYQUIST_MIN_EXTENT: f64 = 2.0;
-/// Room above the Nyquist curve for the legend, as a fraction of its height.
-pub const NYQUIST_LEGEND_ROOM: f64 = 0.45;
 /// Zeros farther from the origin than this are not drawn on the pole-zero
 /// map (they would shrink the unit circle to a dot); the legend counts them.
 pub const PZ_MAX_RADIUS: f64 = 3.0;
@@ -64,7 +69,7 @@ pub fn design_figures(scenario: &str, lin: &LinearModels) -> Result<Vec<(Figure,
         (s, None) => (if s { "stable" } else { "UNSTABLE" }).to_string(),
     };
     let head = format!("{scenario}, {} ({verdict})", lin.label);
-    let log = Axes { log_x: true };
+    let log = Axes { log_x: true, log_y: false };
     Ok(vec![
         (bode_figure(&head, &lin.slug, l, &a)?, vec![log, log]),
         (nyquist_figure(&head, &lin.slug, l, &a)?, Vec::new()),
@@ -191,7 +196,14 @@ fn bode_figure(head: &str, slug: &str, l: &StateSpace, a: &LoopAnalysis) -> Resu
         let color = if i == 0 { 2 } else { 5 };
         mag.push(line(label, vec![f, f], vec![-pc.gain_margin_db, 0.0], color, Style::Thick));
         let p = phase_at(&b.frequency_hz, &b.phase_deg, f, pc.response.arg().to_degrees());
-        phase.push(line("", vec![f], vec![p], color, Style::Crosses));
+        let which = if pc.gain_margin > 1.0 { "upper" } else { "lower" };
+        phase.push(line(
+            format!("phase crossover of the {which} GM, {f:.1} Hz"),
+            vec![f],
+            vec![p],
+            color,
+            Style::Crosses,
+        ));
     }
     if let Some(gc) = a.phase_margin {
         let f = gc.frequency_hz;
@@ -285,6 +297,112 @@ fn circle(radius: f64, cx: f64) -> (Vec<f64>, Vec<f64>) {
     (0..=360).map(|k| (k as f64).to_radians()).map(|t| (cx + radius * t.cos(), radius * t.sin())).unzip()
 }
 
+/// The Nyquist count of a loop from its frequency sweep: the closed curve
+/// L(e^{jωT}) over −π/T < ω ≤ π/T (the sweep and its mirror), closed by
+/// an arc at infinity for each open-loop pole at z = 1 (an integrator: the
+/// contour passes it outside the unit circle, L turns clockwise by π per
+/// pole), winds N times counter-clockwise around −1; with P open-loop poles
+/// outside the unit circle the closed loop has Z = P − N outside it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NyquistCount {
+    /// N, counter-clockwise encirclements of −1.
+    pub encirclements: i64,
+    /// P, open-loop poles outside the unit circle.
+    pub unstable_open_loop: usize,
+    /// Open-loop poles at z = 1 (the arcs at infinity).
+    pub integrators: usize,
+}
+
+impl NyquistCount {
+    /// Z = P − N, the closed-loop poles outside the unit circle.
+    pub fn unstable_closed_loop(&self) -> i64 {
+        self.unstable_open_loop as i64 - self.encirclements
+    }
+}
+
+/// An open-loop pole this close to z = 1 is an integrator's.
+pub const INTEGRATOR_POLE_TOLERANCE: f64 = 1e-6;
+/// Points of each arc at infinity.
+const ARC_POINTS: usize = 360;
+
+/// An integrator's pole pair is resolved by the numerics (a double pole at
+/// z = 1 comes out as 1 ± 2e-11): the count's path starts where ωT is this
+/// many times the poles' distance from z = 1, so that L follows the
+/// integrators' asymptote there.
+pub const INTEGRATOR_RESOLUTION: f64 = 1e3;
+
+/// The closed Nyquist path of a sampled loop as complex points (the mirror
+/// from −π/T down to the lowest frequency the integrators' asymptote holds
+/// at, the arcs at infinity, the sweep up to π/T) and the count; `None` for
+/// a continuous loop, or when the sweep has gaps, a pole on the unit
+/// circle other than z = 1, or starts too near −1 for the arcs to be at
+/// infinity.
+pub fn nyquist_count(n: &NyquistData, a: &LoopAnalysis) -> Option<(Vec<Complex>, NyquistCount)> {
+    let dt = a.dt_s?;
+    let near_one: Vec<f64> = a
+        .open_loop_poles
+        .iter()
+        .map(|p| (*p - Complex::ONE).abs())
+        .filter(|d| *d < INTEGRATOR_POLE_TOLERANCE)
+        .collect();
+    let split = near_one.iter().copied().fold(0.0f64, f64::max);
+    let sweep: Vec<Complex> =
+        n.re.iter()
+            .zip(&n.im)
+            .zip(&n.frequency_hz)
+            .filter(|(_, f)| 2.0 * PI * **f * dt >= INTEGRATOR_RESOLUTION * split)
+            .map(|((r, i), _)| Complex::new(*r, *i))
+            .collect();
+    if sweep.len() < 2 || sweep.iter().any(|c| !c.is_finite()) {
+        return None;
+    }
+    let at_one = near_one.len();
+    let on_circle = a.open_loop_poles.iter().filter(|p| (p.abs() - 1.0).abs() < INTEGRATOR_POLE_TOLERANCE).count();
+    if on_circle != at_one {
+        return None;
+    }
+    let outside = a.open_loop_poles.iter().filter(|p| p.abs() > 1.0 + INTEGRATOR_POLE_TOLERANCE).count();
+    let mut path: Vec<Complex> = sweep.iter().rev().map(|c| c.conj()).collect();
+    if at_one > 0 {
+        let start = sweep[0];
+        // The arc's radius must dwarf the distance to −1.
+        if start.abs() < 100.0 {
+            return None;
+        }
+        let (r, from, to) = (start.abs(), -start.arg(), start.arg());
+        // Clockwise from the mirror's end to the sweep's start, by about m π.
+        let want = at_one as f64 * std::f64::consts::PI;
+        let mut cw = from - to;
+        cw += 2.0 * std::f64::consts::PI * ((want - cw) / (2.0 * std::f64::consts::PI)).round();
+        for k in 1..ARC_POINTS {
+            path.push(Complex::from_polar(r, from - cw * k as f64 / ARC_POINTS as f64));
+        }
+    }
+    path.extend(sweep.iter().copied());
+    let turn: f64 = path
+        .windows(2)
+        .map(|w| {
+            let d = (w[1] + Complex::ONE).arg() - (w[0] + Complex::ONE).arg();
+            (d + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+        })
+        .sum();
+    let encirclements = (turn / (2.0 * std::f64::consts::PI)).round() as i64;
+    Some((path, NyquistCount { encirclements, unstable_open_loop: outside, integrators: at_one }))
+}
+
+/// The whole-curve Nyquist view draws |L| beyond this on its rim.
+pub const NYQUIST_RIM: f64 = 1000.0;
+
+/// A point of the whole-curve Nyquist view: the angle kept, the radius
+/// log10(1 + min(|L|, [`NYQUIST_RIM`])). The map is monotone in |L| and
+/// moves points beyond the rim only radially, outside −1, so the view winds
+/// around the image of −1 exactly as the curve winds around −1.
+fn log_radius(c: Complex) -> (f64, f64) {
+    let r = (1.0 + c.abs().min(NYQUIST_RIM)).log10();
+    let t = c.arg();
+    (r * t.cos(), r * t.sin())
+}
+
 fn nyquist_figure(head: &str, slug: &str, l: &StateSpace, a: &LoopAnalysis) -> Result<Figure, AnalysisError> {
     let n = nyquist(l, NYQUIST_POINTS)?;
     let crossings = a.phase_crossovers.iter().map(|p| p.response.abs()).filter(|m| *m <= NYQUIST_MAX_EXTENT);
@@ -295,7 +413,7 @@ fn nyquist_figure(head: &str, slug: &str, l: &StateSpace, a: &LoopAnalysis) -> R
     let (cx, cy) = circle(1.0, 0.0);
     series.push(line("unit circle", cx, cy, 0, Style::Dashed));
     let sp = a.sensitivity_peak;
-    if sp.ms.is_finite() && sp.frequency_hz.is_finite() {
+    if a.stable && sp.ms.is_finite() && sp.frequency_hz.is_finite() {
         if let Ok(v) = l.freq_response(2.0 * PI * sp.frequency_hz) {
             series.push(line(
                 format!("1/M_s = {:.3} at {:.1} Hz (closest to −1)", sp.stability_margin, sp.frequency_hz),
@@ -328,27 +446,91 @@ fn nyquist_figure(head: &str, slug: &str, l: &StateSpace, a: &LoopAnalysis) -> R
         ));
     }
     series.push(line("−1", vec![-1.0], vec![0.0], 2, Style::Crosses));
-    // Headroom for the legend: a one-point line (drawn as nothing, without a
-    // legend entry) above the data.
-    let (lo, hi) = series
-        .iter()
-        .flat_map(|s| s.y.iter().copied())
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
-    if lo.is_finite() {
-        series.push(line("", vec![-1.0], vec![hi + NYQUIST_LEGEND_ROOM * (hi - lo)], 0, Style::Line));
+    let zoom = Panel {
+        title: format!("(a) near −1: |Re L|, |Im L| ≤ {r:.1}"),
+        x_label: "Re L".into(),
+        y_label: "Im L".into(),
+        series,
+        equal_aspect: true,
+    };
+
+    // (b) The whole curve, radius compressed, closed through infinity: the
+    // encirclements of −1 can be counted there.
+    let mut whole = Vec::new();
+    let count = nyquist_count(&n, a);
+    let to_view = |pts: &[Complex]| -> (Vec<f64>, Vec<f64>) { pts.iter().map(|c| log_radius(*c)).unzip() };
+    let sweep: Vec<Complex> = n.re.iter().zip(&n.im).map(|(r, i)| Complex::new(*r, *i)).collect();
+    let (sx, sy) = to_view(&sweep);
+    whole.push(line("L, ω ≥ 0", sx, sy, 1, Style::Thick));
+    let conj: Vec<Complex> = sweep.iter().map(|c| c.conj()).collect();
+    let (mx, my) = to_view(&conj);
+    whole.push(line("ω < 0 (mirror)", mx, my, 1, Style::Dashed));
+    let biggest = sweep.iter().map(|c| c.abs()).filter(|v| v.is_finite()).fold(1.0f64, f64::max);
+    let mut decade = 1.0;
+    while decade <= biggest.min(NYQUIST_RIM) * 10.0 && decade <= NYQUIST_RIM {
+        let (x, y) = circle((1.0 + decade).log10(), 0.0);
+        let label = if decade == 1.0 {
+            format!("|L| = 1, 10, … {} (the rim: |L| beyond it)", crate::figures::tick(NYQUIST_RIM))
+        } else {
+            String::new()
+        };
+        whole.push(line(label, x, y, 0, Style::Dashed));
+        decade *= 10.0;
     }
+    // The arc on top of the rim it runs along.
+    if let Some((path, c)) = &count {
+        if c.integrators > 0 {
+            // The arc: the path's points between the mirror and the sweep
+            // (the path is the mirror, the arc and the sweep, each half alike).
+            let half = (path.len() - (ARC_POINTS - 1)) / 2;
+            let arc = &path[half - 1..half + ARC_POINTS];
+            let (ax, ay) = to_view(arc);
+            whole.push(line(
+                format!(
+                    "arc at |L| → ∞ ({} pole{} at z = 1)",
+                    c.integrators,
+                    if c.integrators == 1 { "" } else { "s" }
+                ),
+                ax,
+                ay,
+                5,
+                Style::Thick,
+            ));
+        }
+    }
+    let pcs: Vec<(f64, f64)> = a.phase_crossovers.iter().map(|p| log_radius(p.response)).collect();
+    if !pcs.is_empty() {
+        whole.push(line(
+            "phase crossovers (−1/GM)",
+            pcs.iter().map(|p| p.0).collect(),
+            pcs.iter().map(|p| p.1).collect(),
+            5,
+            Style::Points,
+        ));
+    }
+    let m1 = log_radius(Complex::new(-1.0, 0.0));
+    let eig = a.closed_loop_poles.iter().filter(|p| p.abs() > 1.0).count() as i64;
+    let counted = match &count {
+        Some((_, c)) => {
+            let z = c.unstable_closed_loop();
+            let agree = if z == eig { String::new() } else { format!(" (eigenvalues: {eig})") };
+            format!("−1: N = {} ccw, P = {}, Z = P − N = {z}{agree}", c.encirclements, c.unstable_open_loop)
+        }
+        None => "−1 (not counted: a pole on the unit circle)".into(),
+    };
+    whole.push(line(counted, vec![m1.0], vec![m1.1], 2, Style::Crosses));
+    let whole = Panel {
+        title: "(b) whole curve, radius log10(1 + |L|)".into(),
+        x_label: "log10(1 + |L|) cos arg L".into(),
+        y_label: "log10(1 + |L|) sin arg L".into(),
+        series: whole,
+        equal_aspect: true,
+    };
     Ok(Figure {
         name: format!("design-nyquist-{slug}"),
         title: format!("{head}: Nyquist plot of L"),
-        panels: vec![Panel {
-            title: format!("L in the complex plane (clipped to |Re L|, |Im L| ≤ {r:.1})"),
-            x_label: "Re L".into(),
-            y_label: "Im L".into(),
-            series,
-            equal_aspect: true,
-        }],
-        contour_left: false,
+        panels: vec![zoom, whole],
+        contour_left: true,
     })
 }
 
@@ -438,6 +620,40 @@ mod tests {
     fn maglev(gap: &str) -> LinearModels {
         let s = neuroctl_systems::load("maglev-positioning", &[]).unwrap();
         s.linearize(&[("gap_mm".into(), gap.into())]).unwrap().unwrap()
+    }
+
+    #[test]
+    fn the_nyquist_count_gives_the_closed_loop_poles_outside_the_unit_circle() {
+        // The design's loop is unstable at 1 and 2 mm, stable from 3 mm on
+        // (`neuroctl design maglev-positioning`); the X-Y axes are stable.
+        // Z = P − N from the curve must equal the eigenvalue count, and the
+        // open loop is unstable (P ≥ 1: the levitated ball) at every gap.
+        let xy = neuroctl_systems::load("xy-circle", &[]).unwrap();
+        let mut loops: Vec<LinearModels> = (1..=7).map(|g| maglev(&g.to_string())).collect();
+        for axis in ["x", "y"] {
+            loops.push(xy.linearize(&[("axis".into(), axis.into())]).unwrap().unwrap());
+        }
+        let mut unstable = 0;
+        for lin in &loops {
+            let l = lin.open_loop().unwrap();
+            let a = analyze_loop(l).unwrap();
+            let n = nyquist(l, NYQUIST_POINTS).unwrap();
+            let (_, c) = nyquist_count(&n, &a).unwrap_or_else(|| panic!("{}: not counted", lin.label));
+            let eig = a.closed_loop_poles.iter().filter(|p| p.abs() > 1.0).count() as i64;
+            assert_eq!(c.unstable_closed_loop(), eig, "{}: {c:?}", lin.label);
+            assert_eq!(eig == 0, a.stable, "{}", lin.label);
+            unstable += usize::from(eig > 0);
+            if lin.label.contains("gap") {
+                assert!(c.unstable_open_loop >= 1, "{}: {c:?}", lin.label);
+            }
+        }
+        // Both verdicts are exercised.
+        assert!(unstable > 0 && unstable < loops.len(), "{unstable} of {}", loops.len());
+        // The figure says so in its whole-curve panel.
+        let figs = design_figures("maglev-positioning", &maglev("1")).unwrap();
+        let nyq = &figs[1].0;
+        let count = nyq.panels[1].series.iter().find(|s| s.label.starts_with("−1: N = ")).unwrap();
+        assert!(count.label.contains("Z = P − N = ") && !count.label.contains("= 0"), "{}", count.label);
     }
 
     #[test]

@@ -85,8 +85,18 @@ pub struct Report {
     pub studies: Vec<Study>,
     /// The figures, in order.
     pub figures: Vec<Figure>,
+    /// The axis options of the figures that need them (a logarithmic axis),
+    /// by figure name, per panel ([`crate::figures::Axes`]).
+    pub axes: std::collections::BTreeMap<String, Vec<crate::figures::Axes>>,
     /// What produced it.
     pub provenance: Provenance,
+}
+
+impl Report {
+    /// The axis options of the figure `name` (none: the defaults).
+    pub fn axes_of(&self, name: &str) -> &[crate::figures::Axes] {
+        self.axes.get(name).map_or(&[], Vec::as_slice)
+    }
 }
 
 fn find<'a>(exps: &'a [Experiment], scenario: &str, controller: &str) -> Option<&'a Experiment> {
@@ -476,7 +486,8 @@ fn disturbed_study(exps: &[Experiment]) -> Option<Study> {
             let Some(e) = find(exps, scenario, c) else { continue };
             let g = |k: &str| e.result.metrics.get(k).and_then(|v| v.as_f64());
             let status = match &e.result.fault {
-                Some(f) => format!("fault: {}", f.chars().take(60).collect::<String>()),
+                // The whole reason but the sample number (the time says when).
+                Some(f) => format!("fault: {}", f.split(" (sample ").next().unwrap_or(f)),
                 None => "ok".into(),
             };
             rows.push(vec![
@@ -709,23 +720,34 @@ fn paper_a_figures(exps: &[Experiment], out: &mut Vec<Figure>) {
     if find(exps, "xy-circle", "rrnn-smc").is_some() || find(exps, "xy-window", "rrnn-smc").is_some() {
         out.push(contour_figure());
     }
-    for (fig, controller) in [("4", "rnn"), ("5", "rrnn-smc")] {
+    // Fig. 4 is the paper's RNN: run with the rates the paper lists for it
+    // (the `-rnn-rates` variants), the run behind its Table 1 row, not the
+    // RRNN's rates (that run is Table 1's first row and the ablation's).
+    for (fig, controller, suffix, which) in [
+        ("4", "rnn", RNN_RATES_SUFFIX, "the paper's RNN rates η = 2.1, 4.0, 4.0, 0.7, 2.0"),
+        ("5", "rrnn-smc", "", "the paper's RRNN rates"),
+    ] {
         for contour in ["circle", "window"] {
-            let Some(e) = find(exps, &format!("xy-{contour}"), controller) else { continue };
+            let Some(e) = find(exps, &format!("xy-{contour}{suffix}"), controller) else { continue };
             let t = &e.trace;
             let time = col(t, "t");
             let mm = |n| scaled(col(t, n), 1e-3);
+            let (rx, ry, x, y) = (mm("x_ref"), mm("y_ref"), mm("x"), mm("y"));
+            // The error is µm on a 40 mm contour: drawn magnified.
+            let m = crate::figures::error_magnification(&rx, &ry, &x, &y);
+            let (ax, ay) = crate::figures::magnify(&rx, &ry, &x, &y, m);
             out.push(Figure {
                 name: format!("a-fig{fig}-{contour}-{controller}"),
-                title: format!("Paper A Fig. {fig} — {} control, {contour} contour", label(controller)),
+                title: format!("Paper A Fig. {fig} — {} control, {contour} contour ({which})", label(controller)),
                 panels: vec![
                     Panel {
-                        title: "commanded and actual contour".into(),
+                        title: format!("commanded and actual contour, error × {}", crate::figures::tick(m)),
                         x_label: "x (mm)".into(),
                         y_label: "y (mm)".into(),
+                        // The commanded path on top, so the magnified actual one does not hide it.
                         series: vec![
-                            series("commanded", &mm("x_ref"), &mm("y_ref"), 0, true),
-                            series("actual", &mm("x"), &mm("y"), 2, false),
+                            series(&format!("actual, error × {}", crate::figures::tick(m)), &ax, &ay, 2, false),
+                            series("commanded", &rx, &ry, 0, true),
                         ],
                         equal_aspect: true,
                     },
@@ -758,33 +780,50 @@ fn paper_a_figures(exps: &[Experiment], out: &mut Vec<Figure>) {
         ),
         ("xy-window-load", "Window with 1 N·m load steps on x at 10 s and y at 15 s (ours) — contour error"),
     ] {
+        // The three controllers' traces overlap within the noise: the RRNN's
+        // error, then each other controller's difference from it, as a
+        // moving mean (what Table 1's means compare).
+        let Some(base) = find(exps, scenario, "rrnn-smc") else { continue };
+        let (bt, be, bu) = (col(&base.trace, "t"), col(&base.trace, "contour_err"), col(&base.trace, "y_u"));
+        let window = (ABLATION_MEAN_S / base.scenario.sim().dt_s).round().max(1.0) as usize;
         let mut err = Vec::new();
         let mut u = Vec::new();
-        for (i, c) in ["rrnn-smc", "rnn", "smc-pid"].iter().enumerate() {
+        for (i, c) in ["rnn", "smc-pid"].iter().enumerate() {
             if let Some(e) = find(exps, scenario, c) {
-                let time = col(&e.trace, "t");
-                err.push(series(label(c), time, col(&e.trace, "contour_err"), i + 1, false));
-                u.push(series(label(c), time, col(&e.trace, "y_u"), i + 1, false));
+                let n = bt.len().min(e.trace.len());
+                let d = |a: &[f64], b: &[f64]| moving_mean(&diff(&a[..n.min(a.len())], &b[..n.min(b.len())]), window);
+                let label = format!("{} − RRNN", label(c));
+                err.push(series(&label, &bt[..n], &d(col(&e.trace, "contour_err"), be), i + 2, false));
+                u.push(series(&label, &bt[..n], &d(col(&e.trace, "y_u"), bu), i + 2, false));
             }
         }
-        if err.is_empty() {
-            continue;
+        let zero = |t: &[f64]| series("", &[t[0], t[t.len() - 1]], &[0.0, 0.0], 0, true);
+        if !bt.is_empty() {
+            err.push(zero(bt));
+            u.push(zero(bt));
         }
         out.push(Figure {
             name: format!("a-{scenario}-controllers"),
             title: format!("Paper A — {title}"),
             panels: vec![
                 Panel {
-                    title: "contour error T".into(),
+                    title: "(a) contour error T of the RRNN".into(),
                     x_label: "time (s)".into(),
                     y_label: "T (µm)".into(),
+                    series: vec![series("RRNN", bt, be, 1, false)],
+                    equal_aspect: false,
+                },
+                Panel {
+                    title: format!("(b) contour error minus the RRNN's, {ABLATION_MEAN_S} s moving mean"),
+                    x_label: "time (s)".into(),
+                    y_label: "ΔT (µm)".into(),
                     series: err,
                     equal_aspect: false,
                 },
                 Panel {
-                    title: "y-axis current command U_y".into(),
+                    title: format!("(c) y-axis current command minus the RRNN's, {ABLATION_MEAN_S} s moving mean"),
                     x_label: "time (s)".into(),
-                    y_label: "U_y (A)".into(),
+                    y_label: "ΔU_y (A)".into(),
                     series: u,
                     equal_aspect: false,
                 },
@@ -792,6 +831,27 @@ fn paper_a_figures(exps: &[Experiment], out: &mut Vec<Figure>) {
             contour_left: false,
         });
     }
+}
+
+/// The window of the ablation figures' moving means (s): long against the
+/// noise and the chatter (1 ms samples), short against a 12.6 s circle or a
+/// 2 s window side.
+pub const ABLATION_MEAN_S: f64 = 0.5;
+
+/// The centred moving mean of `v` over `window` samples (shorter at the ends).
+pub fn moving_mean(v: &[f64], window: usize) -> Vec<f64> {
+    let mut sums = Vec::with_capacity(v.len() + 1);
+    sums.push(0.0);
+    for x in v {
+        sums.push(sums[sums.len() - 1] + x);
+    }
+    let half = window / 2;
+    (0..v.len())
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(half), (k + window - half).min(v.len()));
+            (sums[b] - sums[a]) / (b - a) as f64
+        })
+        .collect()
 }
 
 /// A paper B figure of one quantity: (name, title, scenario, quantity, time span).
@@ -812,7 +872,8 @@ fn maglev_pair(exps: &[Experiment], scenario: &str, quantity: &str, span: Option
             "position" => {
                 let (tr, r) = cut(col(t, "ref_gap"));
                 let (tg, g) = cut(col(t, "gap"));
-                (vec![series("reference", &tr, &r, 0, true), series("gap", &tg, &g, 1, false)], "gap Y (mm)")
+                // The reference last, so the noisy gap does not hide it.
+                (vec![series("gap", &tg, &g, 1, false), series("reference", &tr, &r, 0, true)], "gap Y (mm)")
             }
             "error" => {
                 let (te, er) = cut(&diff(col(t, "ref_gap"), col(t, "gap")));
@@ -964,7 +1025,7 @@ pub fn build(exps: &[Experiment], ledger: Option<&neuroctl_ledger::Ledger>, prov
     let mut figures = Vec::new();
     paper_a_figures(exps, &mut figures);
     paper_b_figures(exps, &mut figures);
-    Report { sections, ledger, studies, figures, provenance }
+    Report { sections, ledger, studies, figures, axes: Default::default(), provenance }
 }
 
 /// A study cell's detail: "held k/n, p05–p95" or "held 0/n: magnet 18, bound 2".
@@ -1285,6 +1346,23 @@ fn noise_figure(study: &neuroctl_maglev::study::Study) -> Figure {
             s.style = Style::Points;
             series_v.push(s);
         }
+        // The levels where every seed was lost have no value: marked on the
+        // top of the panel, so the sweep's end is not mistaken for 3 mV.
+        let top = series_v.iter().flat_map(|s| s.y.iter().copied()).filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+        for (i, c) in ["rbf-pid", "pid"].iter().enumerate() {
+            let lost: Vec<f64> = study
+                .noise
+                .iter()
+                .filter(|r| r.controller == *c && r.experiment == what && r.median.is_none())
+                .map(|r| r.noise_v_rms * 1e3)
+                .collect();
+            if !lost.is_empty() {
+                let y = vec![top * (1.04 + 0.04 * i as f64); lost.len()];
+                let mut s = series(&format!("{}: every seed lost (no value)", label(c)), &lost, &y, i + 1, false);
+                s.style = Style::Crosses;
+                series_v.push(s);
+            }
+        }
         panels.push(Panel {
             title: title.into(),
             x_label: "sensor noise (mV rms)".into(),
@@ -1342,7 +1420,7 @@ fn jacobian_figure(study: &neuroctl_maglev::study::Study) -> Figure {
         title: "Paper B — identified Jacobian J vs the true sensitivity (rbf-pid, held seeds)".into(),
         panels: vec![
             Panel {
-                title: "(a) mean J per hold and the true sensitivity".into(),
+                title: "(a) mean J per hold and the true sensitivity (log axis)".into(),
                 x_label: "level (mm)".into(),
                 y_label: "∂ỹ/∂ũ (mm/V)".into(),
                 series: a,
@@ -1374,6 +1452,9 @@ pub fn add_paper_b_study(report: &mut Report, study: &neuroctl_maglev::study::St
     }
     report.studies.push(mechanism_section(study));
     report.studies.push(noise_section(study));
-    report.figures.push(jacobian_figure(study));
+    let jacobian = jacobian_figure(study);
+    // J (≈ 0.1 mm/V) and the true sensitivity (≈ 1e-3 mm/V) on one axis: logarithmic.
+    report.axes.insert(jacobian.name.clone(), vec![crate::figures::Axes { log_x: false, log_y: true }]);
+    report.figures.push(jacobian);
     report.figures.push(noise_figure(study));
 }

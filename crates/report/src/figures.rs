@@ -11,7 +11,6 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::coord::ranged1d::ValueFormatter;
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -131,16 +130,34 @@ pub fn decimate(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
     out
 }
 
-/// Data ranges for a panel drawn in a plot area of `plot_px` pixels.
-fn bounds(panel: &Panel, plot_px: (f64, f64)) -> ((f64, f64), (f64, f64)) {
+/// Values of a larger magnitude are left out of an axis' range (and drawn
+/// beyond the frame): a range as wide as ±1e308 has no finite span, and
+/// the tick layout would not end.
+pub const MAX_PLOTTED_MAGNITUDE: f64 = 1e300;
+
+/// Whether a value can set an axis' range: finite, within
+/// [`MAX_PLOTTED_MAGNITUDE`], and positive on a logarithmic axis.
+fn rangeable(v: f64, log: bool) -> bool {
+    v.is_finite() && v.abs() <= MAX_PLOTTED_MAGNITUDE && (!log || v > 0.0)
+}
+
+/// Data ranges for a panel drawn in a plot area of `plot_px` pixels, on the
+/// axes `axes` (a logarithmic axis' range from its positive values, padded
+/// by factors), with `headroom` (a fraction of the data's height) added
+/// above the data for the legend. A panel with markers (points, crosses) is
+/// padded on x too, so that the markers at its ends are not cut by the frame.
+fn bounds(panel: &Panel, plot_px: (f64, f64), axes: Axes, headroom: f64) -> ((f64, f64), (f64, f64)) {
+    let fwd = |v: f64, log: bool| if log { v.ln() } else { v };
+    let inv = |v: f64, log: bool| if log { v.exp() } else { v };
     let mut xr = (f64::INFINITY, f64::NEG_INFINITY);
     let mut yr = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &panel.series {
         let half = if let Style::Bars(w) = s.style { 0.5 * w } else { 0.0 };
         for (&x, &y) in s.x.iter().zip(&s.y) {
-            if x.is_finite() && y.is_finite() {
-                xr = (xr.0.min(x - half), xr.1.max(x + half));
-                yr = (yr.0.min(y), yr.1.max(y));
+            if rangeable(x, axes.log_x) && rangeable(y, axes.log_y) {
+                let (u, v) = (fwd(x, axes.log_x), fwd(y, axes.log_y));
+                xr = (xr.0.min(u - half), xr.1.max(u + half));
+                yr = (yr.0.min(v), yr.1.max(v));
                 if half > 0.0 {
                     yr = (yr.0.min(0.0), yr.1);
                 }
@@ -156,7 +173,13 @@ fn bounds(panel: &Panel, plot_px: (f64, f64)) -> ((f64, f64), (f64, f64)) {
             r
         }
     };
-    let (xr, mut yr) = (fix(xr), fix(yr));
+    let (mut xr, mut yr) = (fix(xr), fix(yr));
+    let markers = panel.series.iter().any(|s| matches!(s.style, Style::Points | Style::Crosses) && s.x.len() > 1);
+    if markers {
+        let pad = SCATTER_X_PAD * (xr.1 - xr.0);
+        xr = (xr.0 - pad, xr.1 + pad);
+    }
+    yr.1 += headroom * (yr.1 - yr.0);
     let pad = 0.05 * (yr.1 - yr.0);
     yr = (yr.0 - pad, yr.1 + pad);
     if panel.equal_aspect {
@@ -164,17 +187,28 @@ fn bounds(panel: &Panel, plot_px: (f64, f64)) -> ((f64, f64), (f64, f64)) {
         let (cx, cy) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
         let per_px = ((xr.1 - xr.0) / plot_px.0).max((yr.1 - yr.0) / plot_px.1) * 1.05;
         let (hx, hy) = (0.5 * per_px * plot_px.0, 0.5 * per_px * plot_px.1);
-        return ((cx - hx, cx + hx), (cy - hy, cy + hy));
+        xr = (cx - hx, cx + hx);
+        yr = (cy - hy, cy + hy);
     }
-    (xr, yr)
+    ((inv(xr.0, axes.log_x), inv(xr.1, axes.log_x)), (inv(yr.0, axes.log_y), inv(yr.1, axes.log_y)))
 }
 
+/// How many axis spans beyond an axis a far-away coordinate is drawn at.
+pub const OFF_CHART: f64 = 10.0;
+
+/// The x range of a panel with markers is widened by this fraction of its
+/// span on each side.
+pub const SCATTER_X_PAD: f64 = 0.03;
+
 /// Axis options of one panel beyond [`Panel`]'s, for the figures that need
-/// them (Bode plots); every other figure uses the defaults.
+/// them (Bode plots, quantities over decades); every other figure uses the
+/// defaults.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Axes {
     /// A logarithmic x axis (points with x ≤ 0 are left out).
     pub log_x: bool,
+    /// A logarithmic y axis (points with y ≤ 0 are left out).
+    pub log_y: bool,
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure, axes: &[Axes]) -> Result<(), String>
@@ -198,48 +232,84 @@ where
         let (w, h) = area.dim_in_pixel();
         // Plot area: the panel less the label areas, margins and caption.
         let plot_px = ((w as f64 - 72.0 - 16.0).max(1.0), (h as f64 - 40.0 - 16.0 - 24.0).max(1.0));
-        let log_x = axes.get(i).is_some_and(|a| a.log_x);
+        let ax = axes.get(i).copied().unwrap_or_default();
         let mut builder = ChartBuilder::on(area);
         builder.caption(&panel.title, ("sans-serif", 16)).margin(8).x_label_area_size(40).y_label_area_size(72);
-        if log_x {
-            let mut positive = panel.clone();
-            for s in &mut positive.series {
-                let (x, y) = s.x.iter().zip(&s.y).filter(|(x, _)| **x > 0.0).map(|(a, b)| (*a, *b)).unzip();
+        // On a logarithmic axis only the positive values are drawn.
+        let kept;
+        let panel = if ax.log_x || ax.log_y {
+            let mut p = panel.clone();
+            for s in &mut p.series {
+                let (x, y) =
+                    s.x.iter()
+                        .zip(&s.y)
+                        .filter(|(x, y)| (!ax.log_x || **x > 0.0) && (!ax.log_y || **y > 0.0))
+                        .map(|(a, b)| (*a, *b))
+                        .unzip();
                 (s.x, s.y) = (x, y);
             }
-            let (xr, yr) = bounds(&positive, plot_px);
-            let (lo, hi) = if xr.0 > 0.0 { xr } else { (1e-3 * xr.1.max(1e-3), xr.1.max(1.0)) };
-            let chart = builder.build_cartesian_2d((lo..hi).log_scale(), yr.0..yr.1).map_err(e)?;
-            draw_panel(chart, &positive, (lo, hi), yr, true)?;
+            kept = p;
+            &kept
         } else {
-            let (xr, yr) = bounds(panel, plot_px);
-            let chart = builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(e)?;
-            draw_panel(chart, panel, xr, yr, false)?;
+            panel
+        };
+        let (mut xr, mut yr) = bounds(panel, plot_px, ax, 0.0);
+        // The legend goes to the corner the data cross least; when every
+        // corner is crossed, the y range grows by the legend's height so that
+        // it sits above the data.
+        let (mut corner, crossed) = emptiest_corner(panel, xr, yr, ax, plot_px);
+        if crossed > 0 {
+            let (_, bh) = legend_box(panel, plot_px);
+            if bh < 0.5 {
+                (xr, yr) = bounds(panel, plot_px, ax, bh / (1.0 - bh) * 1.1);
+                corner = emptiest_corner(panel, xr, yr, ax, plot_px).0;
+            }
+        }
+        match (ax.log_x, ax.log_y) {
+            (false, false) => {
+                let chart = builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(e)?;
+                draw_panel(chart, panel, xr, yr, ax, corner)?;
+            }
+            (true, false) => {
+                let chart = builder.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1).map_err(e)?;
+                draw_panel(chart, panel, xr, yr, ax, corner)?;
+            }
+            (false, true) => {
+                let chart = builder.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale()).map_err(e)?;
+                draw_panel(chart, panel, xr, yr, ax, corner)?;
+            }
+            (true, true) => {
+                let chart =
+                    builder.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()).map_err(e)?;
+                draw_panel(chart, panel, xr, yr, ax, corner)?;
+            }
         }
     }
     root.present().map_err(e)?;
     Ok(())
 }
 
-/// Draws the mesh, the series and the legend of one panel on `chart`
-/// (linear or logarithmic x).
-fn draw_panel<'a, DB, X>(
-    mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+/// Draws the mesh, the series and the legend (at `corner`) of one panel on
+/// `chart` (linear or logarithmic axes).
+fn draw_panel<'a, DB, X, Y>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<X, Y>>,
     panel: &Panel,
     xr: (f64, f64),
     yr: (f64, f64),
-    log_x: bool,
+    axes: Axes,
+    corner: SeriesLabelPosition,
 ) -> Result<(), String>
 where
     DB: DrawingBackend + 'a,
     DB::ErrorType: 'static,
     X: Ranged<ValueType = f64> + ValueFormatter<f64> + 'a,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64> + 'a,
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     chart
         .configure_mesh()
-        .x_label_formatter(&|v| if log_x { tick(*v) } else { tick_on_axis(*v, xr) })
-        .y_label_formatter(&|v| tick_on_axis(*v, yr))
+        .x_label_formatter(&|v| if axes.log_x { tick(*v) } else { tick_on_axis(*v, xr) })
+        .y_label_formatter(&|v| if axes.log_y { tick(*v) } else { tick_on_axis(*v, yr) })
         .x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
         .label_style(("sans-serif", 13))
@@ -247,38 +317,63 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(e)?;
+    // Coordinates far outside the axes are pulled in to OFF_CHART spans
+    // beyond them (still off the chart, where the frame clips them): the
+    // backend's pixel arithmetic overflows on values like 1e308.
+    let fit = |v: f64, r: (f64, f64), log: bool| {
+        if log {
+            let k = (r.1 / r.0).powf(OFF_CHART);
+            v.clamp(r.0 / k, r.1 * k)
+        } else {
+            let span = OFF_CHART * (r.1 - r.0);
+            v.clamp(r.0 - span, r.1 + span)
+        }
+    };
+    let on_chart = |x: f64, y: f64| fit(x, xr, axes.log_x) == x && fit(y, yr, axes.log_y) == y;
     for s in &panel.series {
         let color = PALETTE[s.color % PALETTE.len()];
-        let anno = match s.style {
-            Style::Line | Style::Dashed | Style::Thick => {
-                let pts: Vec<(f64, f64)> =
-                    decimate(&s.x, &s.y, 1500).into_iter().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
-                let width = match s.style {
-                    Style::Dashed => 2,
-                    Style::Thick => 3,
-                    _ => 1,
-                };
-                let line = color.stroke_width(width);
-                if s.style == Style::Dashed {
-                    chart.draw_series(DashedLineSeries::new(pts, 6, 4, line)).map_err(e)?
-                } else {
-                    chart.draw_series(LineSeries::new(pts, line)).map_err(e)?
+        let anno =
+            match s.style {
+                Style::Line | Style::Dashed | Style::Thick => {
+                    let pts: Vec<(f64, f64)> = decimate(&s.x, &s.y, 1500)
+                        .into_iter()
+                        .filter(|(x, y)| x.is_finite() && y.is_finite())
+                        .map(|(x, y)| (fit(x, xr, axes.log_x), fit(y, yr, axes.log_y)))
+                        .collect();
+                    let width = match s.style {
+                        Style::Dashed => 2,
+                        Style::Thick => 3,
+                        _ => 1,
+                    };
+                    let line = color.stroke_width(width);
+                    if s.style == Style::Dashed {
+                        chart.draw_series(DashedLineSeries::new(pts, 6, 4, line)).map_err(e)?
+                    } else {
+                        chart.draw_series(LineSeries::new(pts, line)).map_err(e)?
+                    }
                 }
-            }
-            Style::Points => chart
-                .draw_series(s.x.iter().zip(&s.y).map(|(x, y)| Circle::new((*x, *y), 3, color.mix(0.75).filled())))
-                .map_err(e)?,
-            Style::Crosses => chart
-                .draw_series(s.x.iter().zip(&s.y).map(|(x, y)| Cross::new((*x, *y), 5, color.stroke_width(2))))
-                .map_err(e)?,
-            Style::Bars(w) => {
-                chart
-                    .draw_series(s.x.iter().zip(&s.y).map(|(x, y)| {
+                Style::Points => chart
+                    .draw_series(
+                        s.x.iter()
+                            .zip(&s.y)
+                            .filter(|(x, y)| on_chart(**x, **y))
+                            .map(|(x, y)| Circle::new((*x, *y), 3, color.mix(0.75).filled())),
+                    )
+                    .map_err(e)?,
+                Style::Crosses => chart
+                    .draw_series(
+                        s.x.iter()
+                            .zip(&s.y)
+                            .filter(|(x, y)| on_chart(**x, **y))
+                            .map(|(x, y)| Cross::new((*x, *y), 5, color.stroke_width(2))),
+                    )
+                    .map_err(e)?,
+                Style::Bars(w) => chart
+                    .draw_series(s.x.iter().zip(&s.y).filter(|(x, y)| on_chart(**x, **y)).map(|(x, y)| {
                         Rectangle::new([(*x - 0.45 * w, 0.0), (*x + 0.45 * w, *y)], color.mix(0.7).filled())
                     }))
-                    .map_err(e)?
-            }
-        };
+                    .map_err(e)?,
+            };
         // A series with an empty label (a reference line, a continuation)
         // has no legend entry.
         if s.label.is_empty() {
@@ -311,7 +406,6 @@ where
         });
     }
     if panel.series.iter().any(|s| !s.label.is_empty()) {
-        let corner = emptiest_corner(panel, xr, yr, log_x, chart.plotting_area().dim_in_pixel());
         chart
             .configure_series_labels()
             .position(corner)
@@ -325,35 +419,35 @@ where
 }
 
 /// The corner of the plot whose legend box the data cross least (so that
-/// the legend covers as little data as possible). The box is the legend's
-/// own size in the `plot_px` plotting area (13 px labels, an 18 px row per
-/// entry, the glyph and the margins), and a series counts once per segment
-/// of its (decimated) polyline that enters the box, so a spike crossing a
-/// corner counts even when none of its vertices lies inside it.
+/// the legend covers as little data as possible), and how many times the
+/// data cross it (0 without a legend). The box is [`legend_box`] in the
+/// `plot_px` plotting area, and a series counts once per segment of its
+/// (decimated) polyline that enters the box, so a spike crossing a corner
+/// counts even when none of its vertices lies inside it.
 fn emptiest_corner(
     panel: &Panel,
     xr: (f64, f64),
     yr: (f64, f64),
-    log_x: bool,
-    plot_px: (u32, u32),
-) -> SeriesLabelPosition {
-    let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).filter(|l| !l.is_empty()).collect();
-    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
-    let (w_px, h_px) = (f64::from(plot_px.0.max(1)), f64::from(plot_px.1.max(1)));
-    let bw = ((LEGEND_FIXED_W_PX + LEGEND_CHAR_W_PX * chars) / w_px).clamp(0.05, 1.0);
-    let bh = ((LEGEND_FIXED_H_PX + LEGEND_ROW_H_PX * labels.len() as f64) / h_px).clamp(0.05, 1.0);
+    axes: Axes,
+    plot_px: (f64, f64),
+) -> (SeriesLabelPosition, usize) {
+    let (bw, bh) = legend_box(panel, plot_px);
     // Boxes (u0, v0, u1, v1) in the unit square: upper right, upper left,
     // lower right, lower left.
     let boxes =
         [(1.0 - bw, 1.0 - bh, 1.0, 1.0), (0.0, 1.0 - bh, bw, 1.0), (1.0 - bw, 0.0, 1.0, bh), (0.0, 0.0, bw, bh)];
+    let unit = |v: f64, r: (f64, f64), log: bool| {
+        if log {
+            (v.ln() - r.0.ln()) / (r.1.ln() - r.0.ln())
+        } else {
+            (v - r.0) / (r.1 - r.0)
+        }
+    };
     let mut counts = [0usize; 4];
     for s in &panel.series {
         let pts: Vec<(f64, f64)> = decimate(&s.x, &s.y, 400)
             .into_iter()
-            .map(|(x, y)| {
-                let u = if log_x { (x.ln() - xr.0.ln()) / (xr.1.ln() - xr.0.ln()) } else { (x - xr.0) / (xr.1 - xr.0) };
-                (u, (y - yr.0) / (yr.1 - yr.0))
-            })
+            .map(|(x, y)| (unit(x, xr, axes.log_x), unit(y, yr, axes.log_y)))
             .collect();
         let joined = !matches!(s.style, Style::Points | Style::Crosses);
         for (k, p) in pts.iter().enumerate() {
@@ -376,7 +470,20 @@ fn emptiest_corner(
     ];
     // The first of the least-crossed corners, in the order above.
     let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
-    order[best].clone()
+    let any_label = panel.series.iter().any(|s| !s.label.is_empty());
+    (order[best].clone(), if any_label { counts[best] } else { 0 })
+}
+
+/// The legend box of a panel as fractions (width, height) of its plot area
+/// of `plot_px` pixels: the legend's own size (13 px labels, an 18 px row
+/// per entry, the glyph and the margins).
+fn legend_box(panel: &Panel, plot_px: (f64, f64)) -> (f64, f64) {
+    let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).filter(|l| !l.is_empty()).collect();
+    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+    let (w_px, h_px) = (plot_px.0.max(1.0), plot_px.1.max(1.0));
+    let bw = ((LEGEND_FIXED_W_PX + LEGEND_CHAR_W_PX * chars) / w_px).clamp(0.05, 1.0);
+    let bh = ((LEGEND_FIXED_H_PX + LEGEND_ROW_H_PX * labels.len() as f64) / h_px).clamp(0.05, 1.0);
+    (bw, bh)
 }
 
 /// The legend box's width without its text: glyph, gaps, border, margin (px).
@@ -457,6 +564,53 @@ pub fn tick(v: f64) -> String {
     }
     let s = format!("{v:.4}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The magnified error of an error-magnified contour plot is at most this
+/// fraction of the contour's extent (for 99 % of the samples).
+pub const MAGNIFIED_ERROR_FRACTION: f64 = 0.1;
+
+/// The magnification of an error-magnified contour plot (as machine-tool
+/// papers draw contours whose error is µm on a path of mm): the largest
+/// factor 1, 2 or 5 × 10^k, at least 1, that draws the 99th percentile of
+/// the error |p − p_ref| at most [`MAGNIFIED_ERROR_FRACTION`] of the
+/// reference's extent (x or y, the larger).
+pub fn error_magnification(ref_x: &[f64], ref_y: &[f64], x: &[f64], y: &[f64]) -> f64 {
+    let extent = |v: &[f64]| {
+        let (lo, hi) = v
+            .iter()
+            .filter(|a| a.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), a| (l.min(*a), h.max(*a)));
+        if hi > lo {
+            hi - lo
+        } else {
+            0.0
+        }
+    };
+    let size = extent(ref_x).max(extent(ref_y));
+    let n = ref_x.len().min(ref_y.len()).min(x.len()).min(y.len());
+    let mut err: Vec<f64> =
+        (0..n).map(|k| (x[k] - ref_x[k]).hypot(y[k] - ref_y[k])).filter(|e| e.is_finite()).collect();
+    if err.is_empty() || size <= 0.0 {
+        return 1.0;
+    }
+    err.sort_by(f64::total_cmp);
+    let p99 = err[((err.len() - 1) as f64 * 0.99).round() as usize];
+    if p99 <= 0.0 {
+        return 1.0;
+    }
+    let want = MAGNIFIED_ERROR_FRACTION * size / p99;
+    if want <= 1.0 {
+        return 1.0;
+    }
+    let decade = 10f64.powf(want.log10().floor());
+    [5.0, 2.0, 1.0].into_iter().map(|f| f * decade).find(|m| *m <= want).unwrap_or(decade)
+}
+
+/// The points of an error-magnified contour: p_ref + m (p − p_ref).
+pub fn magnify(ref_x: &[f64], ref_y: &[f64], x: &[f64], y: &[f64], m: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = ref_x.len().min(ref_y.len()).min(x.len()).min(y.len());
+    (0..n).map(|k| (ref_x[k] + m * (x[k] - ref_x[k]), ref_y[k] + m * (y[k] - ref_y[k]))).unzip()
 }
 
 /// The figure as an SVG document.
@@ -563,11 +717,11 @@ mod tests {
         // A rising line fills the lower left and upper right corners.
         let x: Vec<f64> = (0..100).map(|k| k as f64 / 99.0).collect();
         let rising = panel(line(x.clone(), x.clone()));
-        let pos = emptiest_corner(&rising, (0.0, 1.0), (0.0, 1.0), false, PLOT_PX);
+        let pos = emptiest_corner(&rising, (0.0, 1.0), (0.0, 1.0), Axes::default(), PLOT_PX).0;
         assert!(matches!(pos, SeriesLabelPosition::UpperLeft | SeriesLabelPosition::LowerRight), "{pos:?}");
         // A line along the top leaves the lower corners free.
         let top = panel(line(x.clone(), vec![0.95; 100]));
-        let pos = emptiest_corner(&top, (0.0, 1.0), (0.0, 1.0), false, PLOT_PX);
+        let pos = emptiest_corner(&top, (0.0, 1.0), (0.0, 1.0), Axes::default(), PLOT_PX).0;
         assert!(matches!(pos, SeriesLabelPosition::LowerRight | SeriesLabelPosition::LowerLeft), "{pos:?}");
         // Two spikes (three points each) near the right edge reaching the
         // top: only the upper right box is crossed, by segments whose
@@ -580,12 +734,70 @@ mod tests {
             ys.push(if k == 90 || k == 95 { 1.2 } else { 0.5 });
         }
         let spikes = panel(line(xs, ys));
-        let pos = emptiest_corner(&spikes, (0.0, 1.0), (0.0, 1.0), false, PLOT_PX);
+        let pos = emptiest_corner(&spikes, (0.0, 1.0), (0.0, 1.0), Axes::default(), PLOT_PX).0;
         assert!(matches!(pos, SeriesLabelPosition::UpperLeft), "{pos:?}");
     }
 
     /// A plotting area of a typical panel (px).
-    const PLOT_PX: (u32, u32) = (800, 300);
+    const PLOT_PX: (f64, f64) = (800.0, 300.0);
+
+    fn scatter(x: Vec<f64>, y: Vec<f64>) -> Panel {
+        Panel {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            series: vec![Series { label: "points".into(), x, y, color: 1, style: Style::Points }],
+            equal_aspect: false,
+        }
+    }
+
+    #[test]
+    fn the_contour_error_is_magnified_to_a_tenth_of_the_contour_by_a_1_2_5_factor() {
+        // A 40 mm circle tracked 1 µm outside: 0.1 × 40 / 0.001 = 4000 → 2000.
+        let n = 1000;
+        let th: Vec<f64> = (0..n).map(|k| k as f64 * std::f64::consts::TAU / n as f64).collect();
+        let (rx, ry): (Vec<f64>, Vec<f64>) = th.iter().map(|t| (20.0 * t.cos(), 20.0 * t.sin())).unzip();
+        let (x, y): (Vec<f64>, Vec<f64>) = th.iter().map(|t| (20.001 * t.cos(), 20.001 * t.sin())).unzip();
+        let m = error_magnification(&rx, &ry, &x, &y);
+        assert_eq!(m, 2000.0);
+        let (mx, my) = magnify(&rx, &ry, &x, &y, m);
+        let r = mx[0].hypot(my[0]);
+        assert!((r - (20.0 + 2.0)).abs() < 1e-9, "{r}");
+        // An error already visible is not magnified; none at all neither.
+        let far: Vec<f64> = rx.iter().map(|v| v * 1.5).collect();
+        assert_eq!(error_magnification(&rx, &ry, &far, &ry), 1.0);
+        assert_eq!(error_magnification(&rx, &ry, &rx, &ry), 1.0);
+    }
+
+    #[test]
+    fn a_legend_over_data_in_every_corner_gets_room_above_the_data() {
+        // Points in all four corners: every legend box is crossed.
+        let p = scatter(vec![0.0, 0.0, 1.0, 1.0, 0.5], vec![0.0, 1.0, 0.0, 1.0, 0.5]);
+        let (xr, yr) = bounds(&p, PLOT_PX, Axes::default(), 0.0);
+        assert!(emptiest_corner(&p, xr, yr, Axes::default(), PLOT_PX).1 > 0);
+        let (_, bh) = legend_box(&p, PLOT_PX);
+        let (xr, yr) = bounds(&p, PLOT_PX, Axes::default(), bh / (1.0 - bh) * 1.1);
+        let (pos, crossed) = emptiest_corner(&p, xr, yr, Axes::default(), PLOT_PX);
+        assert_eq!(crossed, 0, "{pos:?}");
+        // The scatter's end points sit inside the frame, not on it.
+        assert!(xr.0 < 0.0 && xr.1 > 1.0, "{xr:?}");
+    }
+
+    #[test]
+    fn huge_values_do_not_set_the_range_and_a_log_axis_spans_the_decades() {
+        let p = scatter(vec![0.0, 1.0, 2.0, 3.0], vec![1.0, 2.0, 1e308, -1e308]);
+        let (_, yr) = bounds(&p, PLOT_PX, Axes::default(), 0.0);
+        assert!(yr.0 > 0.0 && yr.1 < 3.0, "{yr:?}");
+        let svg = render_svg(&Figure { name: "t".into(), title: "t".into(), panels: vec![p], contour_left: false });
+        assert!(svg.is_ok());
+        // 1e-4 and 0.1 on a log axis: both inside, the range a factor padded.
+        let p = scatter(vec![1.0, 2.0], vec![1e-4, 0.1]);
+        let log = Axes { log_x: false, log_y: true };
+        let (_, yr) = bounds(&p, PLOT_PX, log, 0.0);
+        assert!(yr.0 < 1e-4 && yr.0 > 1e-5 && yr.1 > 0.1 && yr.1 < 1.0, "{yr:?}");
+        let fig = Figure { name: "t".into(), title: "t".into(), panels: vec![p], contour_left: false };
+        assert!(render_svg_with(&fig, &[log]).is_ok());
+    }
 
     #[test]
     fn a_segment_meets_a_box_it_crosses_and_not_one_it_passes() {

@@ -3,7 +3,7 @@
 //! PNG figures.
 
 use crate::contents::Report;
-use crate::figures::render_svg;
+use crate::figures::render_svg_with;
 
 const CSS: &str = "
 body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1180px;margin:2rem auto;padding:0 1rem;color:#1b1b1b;line-height:1.5}
@@ -49,8 +49,8 @@ fn inline_svg(svg: &str) -> &str {
 }
 
 /// A figure inline as SVG, with its caption.
-fn figure_html(f: &crate::figures::Figure) -> Result<String, String> {
-    let svg = render_svg(f)?;
+fn figure_html(f: &crate::figures::Figure, axes: &[crate::figures::Axes]) -> Result<String, String> {
+    let svg = render_svg_with(f, axes)?;
     Ok(format!(
         "<figure id=\"{}\">\n{}\n<figcaption>{} (<code>figures/{}.svg</code>)</figcaption></figure>\n",
         esc(&f.name),
@@ -84,7 +84,7 @@ pub fn to_html(r: &Report) -> Result<String, String> {
         h.push_str(&format!("<p>{}</p>\n", prose(&l.paragraph)));
         h.push_str("<details><summary>One figure per claim</summary>\n");
         for f in &l.figures {
-            h.push_str(&figure_html(f)?);
+            h.push_str(&figure_html(f, r.axes_of(&f.name))?);
         }
         h.push_str("</details>\n");
     }
@@ -106,7 +106,7 @@ pub fn to_html(r: &Report) -> Result<String, String> {
     }
     h.push_str("<h2>Figures</h2>\n");
     for f in &r.figures {
-        h.push_str(&figure_html(f)?);
+        h.push_str(&figure_html(f, r.axes_of(&f.name))?);
     }
     h.push_str("<h2>Provenance</h2>\n<pre>");
     h.push_str(&esc(&p.lines().join("\n")));

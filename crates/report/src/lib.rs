@@ -32,10 +32,7 @@ pub fn write(dir: &Path, report: &Report) -> Result<(), String> {
     let figs = dir.join("figures");
     std::fs::create_dir_all(&figs).map_err(|e| format!("{}: {e}", figs.display()))?;
     for f in report.ledger.iter().flat_map(|l| &l.figures).chain(&report.figures) {
-        let svg = figures::render_svg(f)?;
-        let path = figs.join(format!("{}.svg", f.name));
-        write_atomic(&path, |w| w.write_all(svg.as_bytes())).map_err(|e| format!("{}: {e}", path.display()))?;
-        figures::render_png(f, &figs.join(format!("{}.png", f.name)))?;
+        figures::write_figure(&figs, f, report.axes_of(&f.name))?;
     }
     let html = html::to_html(report)?;
     let md = html::to_markdown(report);

@@ -70,6 +70,10 @@ pub struct SeriesSpec {
     pub color: usize,
     /// Dashed (references) or solid.
     pub dashed: bool,
+    /// The controllers that have this quantity (empty: every one), e.g. the
+    /// identified Jacobian only `rbf-pid`, which has an identifier: another
+    /// controller's column holds zeros, not an estimate.
+    pub only_for: &'static [&'static str],
 }
 
 /// One panel.
@@ -85,6 +89,10 @@ pub struct PanelSpec {
     pub series: &'static [SeriesSpec],
     /// Same scale on both axes (contours).
     pub equal_aspect: bool,
+    /// An error-magnified contour: the second series (the actual path) is
+    /// drawn as the first (the commanded one) plus its difference from it
+    /// times [`crate::figures::error_magnification`].
+    pub magnify_error: bool,
 }
 
 /// One figure.
@@ -112,7 +120,7 @@ pub struct StandardPanels {
 const TIME: &str = "time (s)";
 
 const fn s(label: &'static str, y: Quantity, color: usize, dashed: bool) -> SeriesSpec {
-    SeriesSpec { label, x: None, y, color, dashed }
+    SeriesSpec { label, x: None, y, color, dashed, only_for: &[] }
 }
 
 const fn col(c: &'static str) -> Quantity {
@@ -120,7 +128,7 @@ const fn col(c: &'static str) -> Quantity {
 }
 
 const fn p(title: &'static str, y_label: &'static str, series: &'static [SeriesSpec]) -> PanelSpec {
-    PanelSpec { title, x_label: TIME, y_label, series, equal_aspect: false }
+    PanelSpec { title, x_label: TIME, y_label, series, equal_aspect: false, magnify_error: false }
 }
 
 /// The standard panels of every registered system.
@@ -157,10 +165,10 @@ pub static STANDARD_PANELS: &[StandardPanels] = &[
                         ],
                     ),
                     p(
-                        "(b) identified Jacobian J and the plant's true one-step sensitivity",
+                        "(b) the plant's true one-step sensitivity and, with an identifier (rbf-pid), its Jacobian J",
                         "∂ỹ/∂ũ (mm/V)",
                         &[
-                            s("J (identified)", col("jacobian"), 4, false),
+                            SeriesSpec { only_for: &["rbf-pid"], ..s("J (identified)", col("jacobian"), 4, false) },
                             s("true sensitivity", col("sensitivity_true_mm_per_v"), 0, true),
                         ],
                     ),
@@ -187,6 +195,7 @@ pub static STANDARD_PANELS: &[StandardPanels] = &[
                                 y: Quantity::Column("y_ref_um", 1e-3),
                                 color: 0,
                                 dashed: true,
+                                only_for: &[],
                             },
                             SeriesSpec {
                                 label: "actual",
@@ -194,9 +203,11 @@ pub static STANDARD_PANELS: &[StandardPanels] = &[
                                 y: Quantity::Column("y_um", 1e-3),
                                 color: 2,
                                 dashed: false,
+                                only_for: &[],
                             },
                         ],
                         equal_aspect: true,
+                        magnify_error: true,
                     },
                     p(
                         "x-axis tracking error",
@@ -246,10 +257,10 @@ pub fn column<'a>(trace: &'a Trace, header: &str) -> Option<&'a [f64]> {
     trace.signals.iter().find(|s| s.header() == header).map(|s| s.data.as_slice())
 }
 
-/// The standard figures of `trace`, a run of a `system` scenario; `head`
-/// (e.g. "maglev-positioning with pid, seed 1") starts every title. Empty
-/// for a system without standard panels.
-pub fn run_figures(system: &str, trace: &Trace, head: &str) -> Vec<Figure> {
+/// The standard figures of `trace`, a run of a `system` scenario with
+/// `controller`; `head` (e.g. "maglev-positioning with pid, seed 1") starts
+/// every title. Empty for a system without standard panels.
+pub fn run_figures(system: &str, controller: &str, trace: &Trace, head: &str) -> Vec<Figure> {
     let Some(std) = standard_panels(system) else { return Vec::new() };
     let time = trace.time();
     let mut figs = Vec::new();
@@ -259,6 +270,7 @@ pub fn run_figures(system: &str, trace: &Trace, head: &str) -> Vec<Figure> {
             let series: Vec<Series> = ps
                 .series
                 .iter()
+                .filter(|ss| ss.only_for.is_empty() || ss.only_for.contains(&controller))
                 .filter_map(|ss| {
                     let y = ss.y.values(trace)?;
                     let x = match ss.x {
@@ -269,9 +281,20 @@ pub fn run_figures(system: &str, trace: &Trace, head: &str) -> Vec<Figure> {
                     Some(Series { label: ss.label.into(), x, y, color: ss.color, style })
                 })
                 .collect();
+            let mut series = series;
+            let mut title = ps.title.to_string();
+            if let (true, [r, a]) = (ps.magnify_error, series.as_mut_slice()) {
+                let m = crate::figures::error_magnification(&r.x, &r.y, &a.x, &a.y);
+                (a.x, a.y) = crate::figures::magnify(&r.x, &r.y, &a.x, &a.y, m);
+                let times = format!("error × {}", crate::figures::tick(m));
+                a.label = format!("{}, {times}", a.label);
+                title = format!("{title}, {times}");
+                // The commanded path drawn last, on top of the magnified one.
+                series.swap(0, 1);
+            }
             if !series.is_empty() {
                 panels.push(Panel {
-                    title: ps.title.into(),
+                    title,
                     x_label: ps.x_label.into(),
                     y_label: ps.y_label.into(),
                     series,
@@ -353,13 +376,13 @@ mod tests {
                     }
                 }
             }
-            let figs = run_figures(sys.name, &trace, scenario);
+            let figs = run_figures(sys.name, controllers[0], &trace, scenario);
             assert_eq!(figs.len(), std.figures.len(), "{}", sys.name);
             // Through trace.csv and back: the same figures.
             let mut csv = Vec::new();
             trace.write_csv(&mut csv).unwrap();
             let back = trace_from_csv(std::str::from_utf8(&csv).unwrap()).unwrap();
-            let again = run_figures(sys.name, &back, scenario);
+            let again = run_figures(sys.name, controllers[0], &back, scenario);
             for (a, b) in figs.iter().zip(&again) {
                 assert_eq!(a.panels.len(), b.panels.len());
                 for (pa, pb) in a.panels.iter().zip(&b.panels) {
@@ -369,7 +392,22 @@ mod tests {
                 }
             }
         }
-        assert!(run_figures("no-such-system", &Trace::new(&[]), "x").is_empty());
+        assert!(run_figures("no-such-system", "pid", &Trace::new(&[]), "x").is_empty());
+    }
+
+    #[test]
+    fn only_a_controller_with_an_identifier_plots_an_identified_jacobian() {
+        let mut t =
+            Trace::new(&[("kp", ""), ("ki", ""), ("kd", ""), ("jacobian", ""), ("sensitivity_true", "mm_per_v")]);
+        t.push(0.0, &[1.0, 1.0, 1.0, 0.0, 1e-3]);
+        t.push(0.001, &[1.0, 1.0, 1.0, 0.0, 1e-3]);
+        let labels = |controller: &str| -> Vec<String> {
+            let figs = run_figures("maglev", controller, &t, "x");
+            let gains = figs.iter().find(|f| f.name == "run-gains").unwrap();
+            gains.panels[1].series.iter().map(|s| s.label.clone()).collect()
+        };
+        assert_eq!(labels("pid"), ["true sensitivity"]);
+        assert_eq!(labels("rbf-pid"), ["J (identified)", "true sensitivity"]);
     }
 
     #[test]
@@ -377,7 +415,7 @@ mod tests {
         let mut t = Trace::new(&[("ref_gap", "mm"), ("gap", "mm")]);
         t.push(0.0, &[7.0, 7.5]);
         t.push(0.001, &[7.0, 7.2]);
-        let figs = run_figures("maglev", &t, "partial");
+        let figs = run_figures("maglev", "rbf-pid", &t, "partial");
         assert_eq!(figs.len(), 1);
         assert_eq!(figs[0].panels.len(), 2, "gap and error, no current");
         assert!(trace_from_csv("t_s,a\n0,1\n0.1,x\n").unwrap_err().contains("line 3"));
