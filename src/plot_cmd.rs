@@ -41,19 +41,48 @@ pub fn write_run_figures(
     write_all(dir, &figs)
 }
 
-fn read(path: &Path) -> Result<String, Failure> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display())).map_err(bad_input)
+/// The largest `trace.csv` `plot` reads: 1 GiB (a run's trace has at most
+/// [`neuroctl_sim::scenario::MAX_SAMPLES_PER_RUN`] rows, a few hundred
+/// bytes each).
+pub const MAX_TRACE_BYTES: u64 = 1 << 30;
+
+/// The trace at `path`, refused before reading when larger than
+/// [`MAX_TRACE_BYTES`], then read line by line (never whole) with at most
+/// [`neuroctl_sim::scenario::MAX_SAMPLES_PER_RUN`] rows.
+fn read_trace(path: &Path) -> Result<Trace, Failure> {
+    use std::io::Read;
+    let shown = path.display();
+    let file = std::fs::File::open(path).map_err(|e| bad_input(anyhow!("cannot read {shown}: {e}")))?;
+    let len = file.metadata().map_err(|e| bad_input(anyhow!("cannot read {shown}: {e}")))?.len();
+    let too_large = |size: String| {
+        bad_input(anyhow!(
+            "{shown}{size} is larger than the {} limit of a trace to plot (a run's trace has at most {} samples)",
+            neuroctl_sim::byte_size(MAX_TRACE_BYTES),
+            neuroctl_sim::scenario::MAX_SAMPLES_PER_RUN
+        ))
+    };
+    if len > MAX_TRACE_BYTES {
+        return Err(too_large(format!(" ({})", neuroctl_sim::byte_size(len))));
+    }
+    let mut reader = std::io::BufReader::new(file.take(MAX_TRACE_BYTES + 1));
+    let trace =
+        neuroctl_report::run_figures::trace_from_reader(&mut reader, neuroctl_sim::scenario::MAX_SAMPLES_PER_RUN)
+            .map_err(|e| bad_input(anyhow!("{shown}: {e}")))?;
+    if reader.into_inner().limit() == 0 {
+        return Err(too_large(String::new()));
+    }
+    Ok(trace)
 }
 
 pub fn run(dir: &Path) -> Result<u8, Failure> {
     let (sweep, result, trace) = (dir.join("sweep.json"), dir.join("result.json"), dir.join("trace.csv"));
     let names = if sweep.is_file() {
-        let out: SweepOutput = serde_json::from_str(&read(&sweep)?)
+        let out: SweepOutput = serde_json::from_str(&crate::read_json_text(&sweep)?)
             .with_context(|| format!("{}: not a sweep.json", sweep.display()))
             .map_err(bad_input)?;
         write_all(dir, &neuroctl_report::sweep::figures(&out)).map_err(internal)?
     } else if result.is_file() && trace.is_file() {
-        let r: serde_json::Value = serde_json::from_str(&read(&result)?)
+        let r: serde_json::Value = serde_json::from_str(&crate::read_json_text(&result)?)
             .with_context(|| format!("{}: not JSON", result.display()))
             .map_err(bad_input)?;
         let field = |k: &str| {
@@ -65,8 +94,7 @@ pub fn run(dir: &Path) -> Result<u8, Failure> {
         let system = neuroctl_systems::REGISTRY.system_of_controller(&controller).ok_or_else(|| {
             bad_input(anyhow!("{}: controller `{controller}` belongs to no registered system", result.display()))
         })?;
-        let t = neuroctl_report::run_figures::trace_from_csv(&read(&trace)?)
-            .map_err(|e| bad_input(anyhow!("{}: {e}", trace.display())))?;
+        let t = read_trace(&trace)?;
         let seed = r.get("seed").and_then(|v| v.as_u64()).unwrap_or_default();
         let faulted = r.get("status").and_then(|v| v.as_str()) == Some("fault");
         write_run_figures(dir, system.name, &scenario, &controller, seed, faulted, &t).map_err(internal)?

@@ -562,3 +562,12 @@ fn plot_draws_a_trace_with_a_1e308_row_instead_of_spinning() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("figures/run-response.png").exists());
 }
+
+#[test]
+fn plot_refuses_a_3_gib_trace_by_its_size_instead_of_reading_it_into_memory() {
+    let out = run_folder("plot-huge");
+    // Sparse: 3 GiB on no disk; before the fix plot read it whole (8.7 GB).
+    std::fs::OpenOptions::new().write(true).open(out.join("trace.csv")).unwrap().set_len(3 << 30).unwrap();
+    let err = rejects(&["plot", out.to_str().unwrap()], &["trace.csv", "3 GiB", "1 GiB limit"]);
+    assert!(!out.join("figures").exists(), "{err}");
+}

@@ -315,11 +315,30 @@ pub fn run_figures(system: &str, controller: &str, trace: &Trace, head: &str) ->
 /// its header (unit empty), so [`column`] finds it by header. Errors name
 /// the line; the first column must be `t_s`.
 pub fn trace_from_csv(text: &str) -> Result<Trace, String> {
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or("empty trace.csv")?.split(',').map(str::trim).collect();
+    trace_from_reader(text.as_bytes(), usize::MAX)
+}
+
+/// The most columns [`trace_from_reader`] reads (a run's trace has a few dozen).
+pub const MAX_TRACE_COLUMNS: usize = 1024;
+
+/// The most values (rows × columns) [`trace_from_reader`] keeps: 512 MB of
+/// numbers (a 2 000 000-sample run of 32 columns).
+pub const MAX_TRACE_VALUES: usize = 64 << 20;
+
+/// [`trace_from_csv`] from a reader, line by line (the text is never held
+/// whole), refusing more than `max_rows` rows, [`MAX_TRACE_COLUMNS`]
+/// columns or [`MAX_TRACE_VALUES`] values.
+pub fn trace_from_reader(reader: impl std::io::BufRead, max_rows: usize) -> Result<Trace, String> {
+    let mut lines = reader.lines();
+    let first = lines.next().ok_or("empty trace.csv")?.map_err(|e| format!("trace.csv: {e}"))?;
+    let header: Vec<&str> = first.split(',').map(str::trim).collect();
     if header.first() != Some(&"t_s") {
         return Err(format!("trace.csv: the first column is `{}`, not `t_s`", header.first().unwrap_or(&"")));
     }
+    if header.len() > MAX_TRACE_COLUMNS {
+        return Err(format!("trace.csv has {} columns, more than {MAX_TRACE_COLUMNS}", header.len()));
+    }
+    let max_rows = max_rows.min(MAX_TRACE_VALUES / header.len());
     let mut signals: Vec<Signal> = header
         .iter()
         .enumerate()
@@ -329,9 +348,15 @@ pub fn trace_from_csv(text: &str) -> Result<Trace, String> {
             data: Vec::new(),
         })
         .collect();
+    let mut rows = 0usize;
     for (n, l) in lines.enumerate() {
+        let l = l.map_err(|e| format!("trace.csv line {}: {e}", n + 2))?;
         if l.trim().is_empty() {
             continue;
+        }
+        rows += 1;
+        if rows > max_rows {
+            return Err(format!("trace.csv has more than {max_rows} rows of {} columns to plot", header.len()));
         }
         let mut count = 0;
         for (i, v) in l.split(',').enumerate() {
