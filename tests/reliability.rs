@@ -313,3 +313,50 @@ fn an_interrupted_reproduce_leaves_no_partial_files() {
         }
     }
 }
+
+#[test]
+fn a_rerun_removes_the_temporaries_of_a_killed_run_but_never_a_running_ones() {
+    let out = tmp("sigkill");
+    let dir = out.to_str().unwrap();
+    // A long run (its trace is streamed into `.trace.csv.tmp-PID`), killed
+    // with SIGKILL once the temporary is there: nothing can clean up.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_neuroctl"))
+        .args(["run", "maglev-positioning", "--controller", "pid", "--set", "sim.duration_s=1900", "--out", dir])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let killed = out.join(format!(".trace.csv.tmp-{}", child.id()));
+    let start = std::time::Instant::now();
+    while std::fs::metadata(&killed).map(|m| m.len()).unwrap_or(0) == 0 {
+        assert!(start.elapsed().as_secs() < 120, "no temporary trace appeared");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(killed.exists(), "SIGKILL leaves the temporary");
+    assert!(!out.join("trace.csv").exists());
+    // A temporary of a process that runs (this test) is another run's, still writing.
+    let live = out.join(format!(".trace.csv.tmp-{}", std::process::id()));
+    std::fs::write(&live, b"t_s\n").unwrap();
+    // A file that only looks like one is not ours.
+    let foreign = out.join(".notes.tmp-1");
+    std::fs::write(&foreign, b"mine").unwrap();
+    let o = neuroctl(&[
+        "run",
+        "maglev-sine-1hz",
+        "--controller",
+        "pid",
+        "--set",
+        "sim.duration_s=4.0",
+        "--set",
+        "metrics.settle_s=1.0",
+        "--out",
+        dir,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!killed.exists(), "the killed run's temporary is removed");
+    assert!(stderr(&o).contains("removed 1 temporary file"), "{}", stderr(&o));
+    assert!(live.exists() && foreign.exists(), "a running process' temporary and a foreign file are kept");
+    assert!(out.join("trace.csv").exists() && out.join("result.json").exists());
+}
