@@ -503,26 +503,6 @@ fn a_bad_argument_is_one_line_not_a_usage_dump() {
     }
 }
 
-#[test]
-fn resume_refuses_an_oversized_samples_file_by_its_size_before_reading_it() {
-    let dir = tmp("resume-huge");
-    let out = dir.join("sweep");
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::File::create(out.join("samples.jsonl")).unwrap().set_len(3 << 30).unwrap();
-    let args = [
-        "sweep",
-        "maglev-sine-1hz",
-        "--vary",
-        "plant.mass_kg=scale:0.9:1.1",
-        "--samples",
-        "2",
-        "--resume",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    rejects(&args, &["--resume", "samples.jsonl", "3 GiB", "1 GiB limit"]);
-}
-
 /// A short run folder (result.json and trace.csv) to attack `plot` with.
 fn run_folder(name: &str) -> PathBuf {
     let dir = tmp(name);
@@ -541,6 +521,15 @@ fn run_folder(name: &str) -> PathBuf {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     out
+}
+
+#[test]
+fn plot_refuses_a_3_gib_trace_by_its_size_instead_of_reading_it_into_memory() {
+    let out = run_folder("plot-huge");
+    // Sparse: 3 GiB on no disk; before the fix plot read it whole (8.7 GB).
+    std::fs::OpenOptions::new().write(true).open(out.join("trace.csv")).unwrap().set_len(3 << 30).unwrap();
+    let err = rejects(&["plot", out.to_str().unwrap()], &["trace.csv", "3 GiB", "1 GiB limit"]);
+    assert!(!out.join("figures").exists(), "{err}");
 }
 
 #[test]
@@ -564,10 +553,76 @@ fn plot_draws_a_trace_with_a_1e308_row_instead_of_spinning() {
 }
 
 #[test]
-fn plot_refuses_a_3_gib_trace_by_its_size_instead_of_reading_it_into_memory() {
-    let out = run_folder("plot-huge");
-    // Sparse: 3 GiB on no disk; before the fix plot read it whole (8.7 GB).
-    std::fs::OpenOptions::new().write(true).open(out.join("trace.csv")).unwrap().set_len(3 << 30).unwrap();
-    let err = rejects(&["plot", out.to_str().unwrap()], &["trace.csv", "3 GiB", "1 GiB limit"]);
-    assert!(!out.join("figures").exists(), "{err}");
+fn resume_refuses_an_oversized_samples_file_by_its_size_before_reading_it() {
+    let dir = tmp("resume-huge");
+    let out = dir.join("sweep");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::File::create(out.join("samples.jsonl")).unwrap().set_len(3 << 30).unwrap();
+    let args = [
+        "sweep",
+        "maglev-sine-1hz",
+        "--vary",
+        "plant.mass_kg=scale:0.9:1.1",
+        "--samples",
+        "2",
+        "--resume",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    rejects(&args, &["--resume", "samples.jsonl", "3 GiB", "1 GiB limit"]);
+}
+
+#[test]
+fn tiny_and_huge_values_in_messages_are_short_and_name_the_key_given() {
+    // A saturation limit of 1e-308 s: the fault reads `1e-308 s`, not 308 zeros
+    // (the short staircase holds the DAC at its limit for a sample).
+    let out = out_arg(&tmp("sat-tiny"));
+    let mut args = vec!["run", "maglev-positioning", "--set", "faults.max_saturation_s=1e-308", "--out", &out];
+    args.extend([
+        "--set",
+        "reference.positioning.levels_mm=[7.0, 1.0]",
+        "--set",
+        "reference.positioning.hold_s=1.5",
+        "--set",
+        "reference.positioning.ramp_s=0.3",
+        "--set",
+        "reference.positioning.descent_s=0.5",
+        "--set",
+        "metrics.settle_window_s=0.5",
+        "--set",
+        "sim.duration_s=5.0",
+    ]);
+    let o = neuroctl(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(Path::new(&out).join("result.json")).unwrap()).unwrap();
+    let f = r["fault"].as_str().unwrap_or_else(|| panic!("no saturation fault: {r}"));
+    assert!(f.contains("longer than 1e-308 s") && f.len() < 120, "{f}");
+    assert!(String::from_utf8_lossy(&o.stdout).len() < 2000, "a short summary");
+    // K_s = 1e-308 derives an infinite input scale: the message names K_s.
+    let err = rejects(
+        &["run", "xy-circle", "--set", "controller.x.ks=1e-308", "--out", &out_arg(&tmp("ks-tiny"))],
+        &["`controller.x.ks` = 1e-308", "controller.x.e_scale_um"],
+    );
+    assert!(!err.contains("K_s λ = 0") && !err.contains(": `controller.x.e_scale_um` ="), "{err}");
+}
+
+#[test]
+fn a_gain_that_leaves_a_derived_input_scale_out_of_range_is_named_as_given() {
+    // λ = 1e-300 derives e_scale = 1.7e303 µm; K_s = 0 derives none.
+    for (set, key) in [
+        ("controller.y.lambda_per_s=1e-300", "`controller.y.lambda_per_s` = 1e-300"),
+        ("controller.x.ks=0", "`controller.x.ks` = 0"),
+    ] {
+        let err = rejects(&["run", "xy-circle", "--set", set, "--out", &out_arg(&tmp("scale-key"))], &[key]);
+        assert!(
+            !err.contains(": `controller.x.e_scale_um` =") && !err.contains(": `controller.y.e_scale_um` ="),
+            "{err}"
+        );
+    }
+    // A scale given outright is checked as given.
+    rejects(
+        &["run", "xy-circle", "--set", "controller.x.e_scale_um=0", "--out", &out_arg(&tmp("scale-given"))],
+        &["`controller.x.e_scale_um` = 0 must be > 0"],
+    );
 }

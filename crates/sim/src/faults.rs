@@ -23,7 +23,9 @@ impl SaturationWatch {
             return None;
         }
         let start = *self.since.get_or_insert(t);
-        (t - start > self.limit_s).then(|| format!("actuator saturated for longer than {} s", self.limit_s))
+        // The limit as the user gave it, short (1e-308, not 308 zeros).
+        (t - start > self.limit_s)
+            .then(|| format!("actuator saturated for longer than {} s", crate::error::num(self.limit_s)))
     }
 }
 
@@ -38,6 +40,10 @@ mod tests {
             assert!(w.check(k as f64 * 1e-3, true).is_none());
         }
         assert!(w.check(0.0105, true).is_some());
+        // A tiny limit reads as the user wrote it.
+        let mut w = SaturationWatch::new(1e-308);
+        assert!(w.check(0.0, true).is_none());
+        assert_eq!(w.check(1e-3, true).unwrap(), "actuator saturated for longer than 1e-308 s");
         // Leaving saturation resets the clock.
         let mut w = SaturationWatch::new(0.01);
         for k in 0..100 {

@@ -609,6 +609,11 @@ impl<A: AxisSide> Default for AxisControllerConfig<A> {
     }
 }
 
+/// The range of a network input scale e_scale_um (µm).
+pub const E_SCALE_LIMITS: Limits = Limits::closed(1e-3, 1e9, "µm", "a position error scale");
+/// The range of a network input scale edot_scale_mm_s (mm/s).
+pub const EDOT_SCALE_LIMITS: Limits = Limits::closed(1e-6, 1e9, "mm/s", "a speed scale");
+
 /// The rule of docs/estimates.md#a23–a24 for the network's input scales of
 /// one axis: the ranges of e and ė over which each term of K_s S alone
 /// stays within the current limit, e_scale = U_max/(2λK_s) and
@@ -780,6 +785,88 @@ impl XyScenario {
         (c.2.or(rule.map(|r| r.0)).unwrap_or(f64::NAN), c.3.or(rule.map(|r| r.1)).unwrap_or(f64::NAN))
     }
 
+    /// A network input scale derived by [`input_scale_rule`] (the file does
+    /// not give it) that leaves its range is the fault of the K_s or λ that
+    /// derived it: the message names that key, as given, and the scale it
+    /// gave (`controller.x.ks = 1e-308` makes e_scale = U_max/(2λK_s) infinite).
+    fn check_derived_input_scales(&self, axis: usize, name: &str) -> Result<(), Invalid> {
+        use neuroctl_sim::error::num;
+        let (c, defaults, limit, lead) = if axis == 0 {
+            let c = &self.controller.x;
+            let d = AxisControllerConfig::<XAxis>::default();
+            (
+                (c.ks, c.lambda_per_s, c.e_scale_um, c.edot_scale_mm_s),
+                (d.ks, d.lambda_per_s),
+                self.plant.x.current_limit_a,
+                self.plant.x.lead_mm,
+            )
+        } else {
+            let c = &self.controller.y;
+            let d = AxisControllerConfig::<YAxis>::default();
+            (
+                (c.ks, c.lambda_per_s, c.e_scale_um, c.edot_scale_mm_s),
+                (d.ks, d.lambda_per_s),
+                self.plant.y.current_limit_a,
+                self.plant.y.lead_mm,
+            )
+        };
+        let (ks, lambda, e_given, edot_given) = c;
+        let Some((e, edot)) = input_scale_rule(limit, ks, lambda, lead) else {
+            // K_s λ = 0: no default; the scale must be given.
+            let (key, value) = if ks > 0.0 {
+                (format!("controller.{name}.lambda_per_s"), lambda)
+            } else {
+                (format!("controller.{name}.ks"), ks)
+            };
+            let missing: Vec<String> = [(e_given, "e_scale_um"), (edot_given, "edot_scale_mm_s")]
+                .iter()
+                .filter(|(given, _)| given.is_none())
+                .map(|(_, scale)| format!("`controller.{name}.{scale}`"))
+                .collect();
+            if missing.is_empty() {
+                return Ok(());
+            }
+            return Err(Invalid::new(
+                &key,
+                value,
+                &format!(
+                    "leaves {} without a default (K_s λ = 0): give {}",
+                    missing.join(" and "),
+                    missing.join(" and ")
+                ),
+            ));
+        };
+        // The factor the user moved: the one farther from its default.
+        let off = |v: f64, d: f64| if v > 0.0 && d > 0.0 { (v / d).ln().abs() } else { f64::INFINITY };
+        let (key, value) = if off(lambda, defaults.1) > off(ks, defaults.0) {
+            (format!("controller.{name}.lambda_per_s"), lambda)
+        } else {
+            (format!("controller.{name}.ks"), ks)
+        };
+        let derived = [
+            (e_given.is_none(), "e_scale_um", "U_max/(2 λ K_s)", e, E_SCALE_LIMITS),
+            (edot_given.is_none(), "edot_scale_mm_s", "U_max/K_s", edot, EDOT_SCALE_LIMITS),
+        ];
+        for (derived_here, scale, rule, v, range) in derived {
+            if derived_here && !range.contains(v) {
+                return Err(Invalid::new(
+                    &key,
+                    value,
+                    &format!(
+                        "gives the derived `controller.{name}.{scale}` = {rule} = {} {unit}, outside [{}, {}] {unit}: \
+                         give `controller.{name}.{scale}` or another {}",
+                        num(v),
+                        num(range.lo),
+                        num(range.hi),
+                        if key.ends_with("ks") { "K_s" } else { "λ" },
+                        unit = range.unit
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The two-mass model of axis `axis` for the linear analysis, if on.
     pub fn two_mass(&self, axis: usize) -> Option<super::design::TwoMass> {
         let a = if axis == 0 { self.plant.x.params() } else { self.plant.y.params() };
@@ -809,10 +896,12 @@ impl XyScenario {
             } else {
                 (&mut self.controller.y.e_scale_um, &mut self.controller.y.edot_scale_mm_s)
             };
-            if c.0.is_none() && e.is_finite() {
+            // A derived value outside its range is left underived: validation
+            // then blames the K_s or λ that gave it (check_derived_input_scales).
+            if c.0.is_none() && E_SCALE_LIMITS.contains(e) {
                 *c.0 = Some(e);
             }
-            if c.1.is_none() && edot.is_finite() {
+            if c.1.is_none() && EDOT_SCALE_LIMITS.contains(edot) {
                 *c.1 = Some(edot);
             }
         }
@@ -936,24 +1025,17 @@ impl XyScenario {
         )?;
         range("controller.r_max", c.r_max, 0.0, 1e3)?;
         for (axis, name) in [(0, "x"), (1, "y")] {
+            self.check_derived_input_scales(axis, name)?;
             let (e, edot) = self.input_scales(axis);
-            let why = "must be > 0 (with K_s λ = 0 there is no default: give it)";
+            let why = "must be > 0";
             if !(e.is_finite() && e > 0.0) {
                 return Err(Invalid::new(&format!("controller.{name}.e_scale_um"), e, why));
             }
             if !(edot.is_finite() && edot > 0.0) {
                 return Err(Invalid::new(&format!("controller.{name}.edot_scale_mm_s"), edot, why));
             }
-            bounded(
-                &format!("controller.{name}.e_scale_um"),
-                e,
-                &Limits::closed(1e-3, 1e9, "µm", "a position error scale"),
-            )?;
-            bounded(
-                &format!("controller.{name}.edot_scale_mm_s"),
-                edot,
-                &Limits::closed(1e-6, 1e9, "mm/s", "a speed scale"),
-            )?;
+            bounded(&format!("controller.{name}.e_scale_um"), e, &E_SCALE_LIMITS)?;
+            bounded(&format!("controller.{name}.edot_scale_mm_s"), edot, &EDOT_SCALE_LIMITS)?;
         }
         for (pole, source) in [p.x.stiffest_mode("x"), p.y.stiffest_mode("y")] {
             self.sim.check_substeps(pole, &source)?;
