@@ -1,11 +1,15 @@
 //! `neuroctl fmu CONTROLLER --out FILE.fmu [--set KEY=VALUE ...]`: packages
 //! a controller as an FMI 2.0 co-simulation FMU (crate `neuroctl-fmu`).
 //!
-//! The FMU's shared library is the `libneuroctl_fmu.so` that
-//! `cargo build --release -p neuroctl-fmu` writes next to
-//! `target/release/neuroctl`; `--lib PATH` (or `NEUROCTL_FMU_LIB`) names
-//! another. It must carry the build marker of the sources this `neuroctl`
-//! was built from, so a stale library is refused rather than packaged.
+//! The FMU's shared library is embedded in this binary: the root build
+//! script builds `crates/fmu`'s cdylib from the same sources (build.rs), so
+//! an installed `neuroctl` (`cargo install --path . --locked`) packages FMUs
+//! with nothing beside it. `--lib PATH` (or `NEUROCTL_FMU_LIB`) packages
+//! another; without an embedded library (a build that could not make it)
+//! the `libneuroctl_fmu.so` next to the executable is used, as
+//! `cargo build --release -p neuroctl-fmu` writes it. Any library must
+//! carry the build marker of the sources this `neuroctl` was built from, so
+//! a stale library is refused rather than packaged.
 
 use std::path::{Path, PathBuf};
 
@@ -20,6 +24,18 @@ use crate::{bad_input, internal, Failure};
 
 /// The shared library's file name.
 const LIBRARY: &str = "libneuroctl_fmu.so";
+
+/// The library the build script built from these sources (empty when it
+/// could not).
+const EMBEDDED: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/libneuroctl_fmu.so"));
+
+/// Where the packaged library comes from.
+enum Library {
+    /// A file (`--lib`, `$NEUROCTL_FMU_LIB`, or next to the executable).
+    File(PathBuf),
+    /// The copy inside this binary.
+    Embedded,
+}
 
 /// Runs `neuroctl fmu`.
 pub(crate) fn run(
@@ -46,10 +62,15 @@ pub(crate) fn run(
     let Some(out) = out else {
         return Err(bad_input(anyhow::anyhow!("--out FILE.fmu is required (or --list to print the variables)")));
     };
-    let lib_path = library_path(lib)?;
-    let library =
-        std::fs::read(&lib_path).map_err(|e| bad_input(anyhow::anyhow!("cannot read {}: {e}", lib_path.display())))?;
-    check_library(&library, &lib_path)?;
+    let (library, shown) = match library_source(lib)? {
+        Library::Embedded => (EMBEDDED.to_vec(), "embedded in neuroctl".to_string()),
+        Library::File(p) => {
+            let bytes =
+                std::fs::read(&p).map_err(|e| bad_input(anyhow::anyhow!("cannot read {}: {e}", p.display())))?;
+            (bytes, p.display().to_string())
+        }
+    };
+    check_library(&library, &shown)?;
     let fmu = build_fmu(&config, &library);
     write_atomic(out, |w| w.write_all(&fmu))
         .map_err(|e| internal(anyhow::anyhow!("cannot write {}: {e}", out.display())))?;
@@ -68,42 +89,47 @@ pub(crate) fn run(
         count(Causality::Input),
         count(Causality::Output),
         count(Causality::Parameter),
-        lib_path.display()
+        shown
     );
     Ok(0)
 }
 
-fn library_path(lib: Option<&Path>) -> Result<PathBuf, Failure> {
+/// `--lib`, then `$NEUROCTL_FMU_LIB`, then the embedded library, then the
+/// file next to the executable.
+fn library_source(lib: Option<&Path>) -> Result<Library, Failure> {
     if let Some(p) = lib {
-        return Ok(p.to_path_buf());
+        return Ok(Library::File(p.to_path_buf()));
     }
     if let Some(p) = std::env::var_os("NEUROCTL_FMU_LIB") {
-        return Ok(PathBuf::from(p));
+        return Ok(Library::File(PathBuf::from(p)));
+    }
+    if !EMBEDDED.is_empty() {
+        return Ok(Library::Embedded);
     }
     let exe = std::env::current_exe().map_err(|e| internal(anyhow::anyhow!("cannot locate this executable: {e}")))?;
     let dir = exe.parent().unwrap_or(Path::new("."));
     let p = dir.join(LIBRARY);
     if p.is_file() {
-        return Ok(p);
+        return Ok(Library::File(p));
     }
     Err(bad_input(anyhow::anyhow!(
-        "{LIBRARY} not found next to {}: build it with `cargo build --release -p neuroctl-fmu` (it is written to \
+        "this neuroctl was built without the FMU library (its build script could not build crates/fmu) and \
+         {LIBRARY} is not next to {}: build it with `cargo build --release -p neuroctl-fmu` (it is written to \
          target/release/, beside target/release/neuroctl), or give its path with --lib PATH",
         exe.display()
     )))
 }
 
 /// An ELF shared object carrying this build's marker.
-fn check_library(bytes: &[u8], path: &Path) -> Result<(), Failure> {
+fn check_library(bytes: &[u8], shown: &str) -> Result<(), Failure> {
     if !bytes.starts_with(b"\x7fELF") {
-        return Err(bad_input(anyhow::anyhow!("{} is not an ELF shared library", path.display())));
+        return Err(bad_input(anyhow::anyhow!("{shown} is not an ELF shared library")));
     }
     let marker = &BUILD_MARKER[..BUILD_MARKER.len() - 1];
     if !bytes.windows(marker.len()).any(|w| w == marker) {
         return Err(bad_input(anyhow::anyhow!(
-            "{} was not built from the same sources as this neuroctl (no {}): rebuild it with \
+            "{shown} was not built from the same sources as this neuroctl (no {}): rebuild it with \
              `cargo build --release -p neuroctl-fmu`",
-            path.display(),
             String::from_utf8_lossy(marker)
         )));
     }

@@ -200,8 +200,8 @@ enum Command {
         out: PathBuf,
     },
     /// Package a controller (rbf-pid, pid, rrnn-smc) as an FMI 2.0
-    /// co-simulation FMU; needs libneuroctl_fmu.so from
-    /// `cargo build --release -p neuroctl-fmu`.
+    /// co-simulation FMU, with the shared library built into neuroctl from
+    /// the same sources (or --lib).
     Fmu {
         /// rbf-pid, pid or rrnn-smc.
         controller: String,
@@ -211,7 +211,8 @@ enum Command {
         /// Change a parameter's start value, e.g. `--set gains.kp=5` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// The shared library (default: libneuroctl_fmu.so next to neuroctl).
+        /// Another shared library (default: the one embedded in neuroctl;
+        /// without one, libneuroctl_fmu.so next to neuroctl).
         #[arg(long, value_name = "PATH")]
         lib: Option<PathBuf>,
         /// Print the FMU's variables instead of writing it.

@@ -579,3 +579,27 @@ fn run_says_how_many_levels_held_and_a_lost_level_has_no_step_metrics() {
     let row = text.lines().find(|l| l.trim_start().starts_with("1.0 ")).unwrap();
     assert_eq!(row.matches("N/A").count(), 6, "{row}");
 }
+
+#[test]
+fn an_installed_neuroctl_packages_an_fmu_without_a_library_beside_it() {
+    // The binary alone in a folder, as `cargo install` leaves it (a hard
+    // link: no libneuroctl_fmu.so next to it, unlike target/*/).
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fmu-installed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = dir.join("neuroctl");
+    if std::fs::hard_link(env!("CARGO_BIN_EXE_neuroctl"), &exe).is_err() {
+        std::fs::copy(env!("CARGO_BIN_EXE_neuroctl"), &exe).unwrap();
+    }
+    let fmu = dir.join("pid.fmu");
+    let o = Command::new(&exe)
+        .args(["fmu", "pid", "--out", fmu.to_str().unwrap()])
+        .env_remove("NEUROCTL_FMU_LIB")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("library embedded in neuroctl"), "{}", stdout(&o));
+    let bytes = std::fs::read(&fmu).unwrap();
+    assert!(bytes.starts_with(b"PK\x03\x04") && bytes.len() > 100_000, "{} bytes", bytes.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
