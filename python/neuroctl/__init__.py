@@ -66,6 +66,7 @@ __all__ = [
     "Result",
     "SelfTuningPid",
     "SweepResult",
+    "Trace",
     "XyRig",
     "XyTable",
     "__version__",
@@ -100,6 +101,24 @@ def _integer(name: str, value: Any, lo: int, hi: int) -> int:
     return v
 
 
+class Trace(dict):
+    """A run's trace: ``{header: numpy array}``, keyed by the CSV headers
+    (``t_s``, ``gap_mm``). A missing key raises a ``KeyError`` that lists the
+    columns and, for a signal name (``gap``), names its header (``gap_mm``)."""
+
+    __slots__ = ("_columns",)
+
+    def __init__(self, data: Dict[str, np.ndarray], columns: List[Tuple[str, str, str]]) -> None:
+        super().__init__(data)
+        self._columns = columns
+
+    def __missing__(self, key: Any) -> np.ndarray:
+        headers = [h for h, _, _ in self._columns]
+        named = [h for h, n, _ in self._columns if n == key]
+        hint = f" (the signal {key!r} is the column {named[0]!r})" if named else ""
+        raise KeyError(f"no column {key!r}{hint}; columns: {', '.join(headers)}")
+
+
 class RunResult:
     """One run: the ``result.json`` content plus the trace.
 
@@ -120,8 +139,8 @@ class RunResult:
         self.status: str = raw["status"]
         self.fault: Optional[str] = raw["fault"]
         self.metrics: Dict[str, Any] = raw["metrics"]
-        self.trace: Dict[str, np.ndarray] = raw["trace"]
         self.columns: List[Tuple[str, str, str]] = [tuple(c) for c in raw["columns"]]
+        self.trace: Trace = Trace(raw["trace"], self.columns)
 
     @property
     def t(self) -> np.ndarray:

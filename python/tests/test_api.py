@@ -31,6 +31,12 @@ def test_run_result_names_signals_by_their_csv_headers():
     assert r.units["gap_mm"] == "mm"
     with pytest.raises(KeyError, match="gap_mm"):
         r["no_such_signal"]
+    # The trace dict itself names its columns too, and the header of a name.
+    with pytest.raises(KeyError, match=r"'gap'.*the column 'gap_mm'.*columns: t_s, "):
+        r.trace["gap"]
+    with pytest.raises(KeyError, match="columns: t_s, "):
+        r.trace["nope"]
+    assert isinstance(r.trace, dict) and r.trace.get("gap") is None
     # None where the CLI writes null.
     assert "reason" in r.metrics and r.metrics["reason"] is None
     # Arrays are the caller's: writable, and a fresh copy per run.
