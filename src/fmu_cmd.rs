@@ -71,7 +71,7 @@ pub(crate) fn run(
         }
     };
     check_library(&library, &shown)?;
-    let fmu = build_fmu(&config, &library);
+    let fmu = build_fmu(&config, &library).map_err(|e| internal(anyhow::anyhow!(e)))?;
     write_atomic(out, |w| w.write_all(&fmu))
         .map_err(|e| internal(anyhow::anyhow!("cannot write {}: {e}", out.display())))?;
     let vars = config.variables();

@@ -125,7 +125,7 @@ pub fn bode_sweep(l: &StateSpace, a: &LoopAnalysis) -> Result<BodeData, Analysis
     freq.dedup();
     let mut ev = neuroctl_analysis::SisoResponse::new(l)?;
     let vals: Vec<Option<Complex>> = freq.iter().map(|f| ev.at_frequency(2.0 * PI * f)).collect();
-    let mag = vals.iter().map(|v| v.map_or(f64::NAN, |g| 20.0 * g.abs().log10())).collect();
+    let mag = vals.iter().map(|v| v.map_or(f64::NAN, |g| 20.0 * g.norm().log10())).collect();
     let mut phase = Vec::with_capacity(vals.len());
     let mut last: Option<(f64, f64)> = None; // (raw, unwrapped)
     for v in &vals {
@@ -342,7 +342,7 @@ pub fn nyquist_count(n: &NyquistData, a: &LoopAnalysis) -> Option<(Vec<Complex>,
     let near_one: Vec<f64> = a
         .open_loop_poles
         .iter()
-        .map(|p| (*p - Complex::ONE).abs())
+        .map(|p| (*p - Complex::ONE).norm())
         .filter(|d| *d < INTEGRATOR_POLE_TOLERANCE)
         .collect();
     let split = near_one.iter().copied().fold(0.0f64, f64::max);
@@ -357,19 +357,19 @@ pub fn nyquist_count(n: &NyquistData, a: &LoopAnalysis) -> Option<(Vec<Complex>,
         return None;
     }
     let at_one = near_one.len();
-    let on_circle = a.open_loop_poles.iter().filter(|p| (p.abs() - 1.0).abs() < INTEGRATOR_POLE_TOLERANCE).count();
+    let on_circle = a.open_loop_poles.iter().filter(|p| (p.norm() - 1.0).abs() < INTEGRATOR_POLE_TOLERANCE).count();
     if on_circle != at_one {
         return None;
     }
-    let outside = a.open_loop_poles.iter().filter(|p| p.abs() > 1.0 + INTEGRATOR_POLE_TOLERANCE).count();
+    let outside = a.open_loop_poles.iter().filter(|p| p.norm() > 1.0 + INTEGRATOR_POLE_TOLERANCE).count();
     let mut path: Vec<Complex> = sweep.iter().rev().map(|c| c.conj()).collect();
     if at_one > 0 {
         let start = sweep[0];
         // The arc's radius must dwarf the distance to −1.
-        if start.abs() < 100.0 {
+        if start.norm() < 100.0 {
             return None;
         }
-        let (r, from, to) = (start.abs(), -start.arg(), start.arg());
+        let (r, from, to) = (start.norm(), -start.arg(), start.arg());
         // Clockwise from the mirror's end to the sweep's start, by about m π.
         let want = at_one as f64 * std::f64::consts::PI;
         let mut cw = from - to;
@@ -398,14 +398,14 @@ pub const NYQUIST_RIM: f64 = 1000.0;
 /// moves points beyond the rim only radially, outside −1, so the view winds
 /// around the image of −1 exactly as the curve winds around −1.
 fn log_radius(c: Complex) -> (f64, f64) {
-    let r = (1.0 + c.abs().min(NYQUIST_RIM)).log10();
+    let r = (1.0 + c.norm().min(NYQUIST_RIM)).log10();
     let t = c.arg();
     (r * t.cos(), r * t.sin())
 }
 
 fn nyquist_figure(head: &str, slug: &str, l: &StateSpace, a: &LoopAnalysis) -> Result<Figure, AnalysisError> {
     let n = nyquist(l, NYQUIST_POINTS)?;
-    let crossings = a.phase_crossovers.iter().map(|p| p.response.abs()).filter(|m| *m <= NYQUIST_MAX_EXTENT);
+    let crossings = a.phase_crossovers.iter().map(|p| p.response.norm()).filter(|m| *m <= NYQUIST_MAX_EXTENT);
     let r = crossings.fold(NYQUIST_MIN_EXTENT, |m, v| m.max(1.2 * v)).min(NYQUIST_MAX_EXTENT);
     let mut series = clipped("L(exp(jωT)), ω ≥ 0", &n.re, &n.im, r, 1, Style::Thick);
     let mirror: Vec<f64> = n.im.iter().map(|v| -v).collect();
@@ -465,7 +465,7 @@ fn nyquist_figure(head: &str, slug: &str, l: &StateSpace, a: &LoopAnalysis) -> R
     let conj: Vec<Complex> = sweep.iter().map(|c| c.conj()).collect();
     let (mx, my) = to_view(&conj);
     whole.push(line("ω < 0 (mirror)", mx, my, 1, Style::Dashed));
-    let biggest = sweep.iter().map(|c| c.abs()).filter(|v| v.is_finite()).fold(1.0f64, f64::max);
+    let biggest = sweep.iter().map(|c| c.norm()).filter(|v| v.is_finite()).fold(1.0f64, f64::max);
     let mut decade = 1.0;
     while decade <= biggest.min(NYQUIST_RIM) * 10.0 && decade <= NYQUIST_RIM {
         let (x, y) = circle((1.0 + decade).log10(), 0.0);
@@ -509,7 +509,7 @@ fn nyquist_figure(head: &str, slug: &str, l: &StateSpace, a: &LoopAnalysis) -> R
         ));
     }
     let m1 = log_radius(Complex::new(-1.0, 0.0));
-    let eig = a.closed_loop_poles.iter().filter(|p| p.abs() > 1.0).count() as i64;
+    let eig = a.closed_loop_poles.iter().filter(|p| p.norm() > 1.0).count() as i64;
     let counted = match &count {
         Some((_, c)) => {
             let z = c.unstable_closed_loop();
@@ -569,15 +569,15 @@ fn pole_zero_panel(title: String, a: &LoopAnalysis, keep: &dyn Fn(&Complex) -> b
 fn pole_zero_figure(head: &str, slug: &str, a: &LoopAnalysis) -> Figure {
     let (cx, cy) = circle(1.0, 0.0);
     let circle_series = vec![line("unit circle", cx.clone(), cy.clone(), 0, Style::Dashed)];
-    let whole = pole_zero_panel("(a) z-plane".into(), a, &|z: &Complex| z.abs() <= PZ_MAX_RADIUS, circle_series);
+    let whole = pole_zero_panel("(a) z-plane".into(), a, &|z: &Complex| z.norm() <= PZ_MAX_RADIUS, circle_series);
     // The zoom: the poles and zeros within PZ_ZOOM of z = 1 (the slow modes), with room.
-    let near = |z: &Complex| (*z - Complex::ONE).abs() <= PZ_ZOOM;
+    let near = |z: &Complex| (*z - Complex::ONE).norm() <= PZ_ZOOM;
     let w = a
         .closed_loop_poles
         .iter()
         .chain(&a.open_loop_zeros)
         .filter(|z| near(z))
-        .map(|z| (*z - Complex::ONE).abs())
+        .map(|z| (*z - Complex::ONE).norm())
         .fold(0.02f64, f64::max)
         * 1.3;
     let in_box = |z: &Complex| (z.re - 1.0).abs() <= w && z.im.abs() <= w;
@@ -639,7 +639,7 @@ mod tests {
             let a = analyze_loop(l).unwrap();
             let n = nyquist(l, NYQUIST_POINTS).unwrap();
             let (_, c) = nyquist_count(&n, &a).unwrap_or_else(|| panic!("{}: not counted", lin.label));
-            let eig = a.closed_loop_poles.iter().filter(|p| p.abs() > 1.0).count() as i64;
+            let eig = a.closed_loop_poles.iter().filter(|p| p.norm() > 1.0).count() as i64;
             assert_eq!(c.unstable_closed_loop(), eig, "{}: {c:?}", lin.label);
             assert_eq!(eig == 0, a.stable, "{}", lin.label);
             unstable += usize::from(eig > 0);
