@@ -26,6 +26,7 @@ use std::io::ErrorKind;
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::os::fd::AsRawFd;
 
+use neuroctl_sim::error::num;
 use neuroctl_sim::trace::Fault;
 
 use crate::guard::{Reject, Rule};
@@ -151,11 +152,12 @@ impl UdpRig {
                 "the rig at {peer} is a {} rig with T = {} s, {} command and {} measurement channels; \
                  this scenario needs a {} rig with T = {} s, {} and {}",
                 system.name(),
-                got.0,
+                // T as the rig sent it, short (1e300, not 301 digits).
+                num(got.0),
                 got.1,
                 got.2,
                 expect.system.name(),
-                want.0,
+                num(want.0),
                 want.1,
                 want.2
             ));
@@ -344,5 +346,43 @@ impl RigIo for UdpRig {
 
     fn counters(&self) -> RigCounters {
         self.counters
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protocol::hello_reply;
+
+    /// A rig on loopback answering one HELLO with `info`.
+    fn hello_rig(info: RigInfo) -> (String, std::thread::JoinHandle<()>) {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        sock.set_read_timeout(Some(std::time::Duration::from_secs(10))).unwrap();
+        let addr = sock.local_addr().unwrap().to_string();
+        let h = std::thread::spawn(move || {
+            let mut b = [0u8; SIZE + 1];
+            if let Ok((n, from)) = sock.recv_from(&mut b) {
+                assert_eq!(decode(&b[..n]).unwrap().kind, Kind::Hello);
+                let mut out = [0u8; SIZE];
+                encode(&hello_reply(&info, "far"), &mut out);
+                sock.send_to(&out, from).unwrap();
+            }
+        });
+        (addr, h)
+    }
+
+    #[test]
+    fn a_rig_announcing_a_huge_or_tiny_period_is_refused_in_a_short_line() {
+        let want = crate::systems::info(SystemId::Maglev, 1e-3).unwrap();
+        for (t, shown) in [(1e300, "T = 1e300 s"), (1e-300, "T = 1e-300 s")] {
+            let (addr, h) = hello_rig(RigInfo { dt_s: t, ..want });
+            let Err(e) = UdpRig::connect(&addr, want, "mine", 5.0, &mut |_| {}) else {
+                panic!("a rig with T = {t} s is accepted");
+            };
+            h.join().unwrap();
+            assert!(e.contains(shown) && e.contains("T = 0.001 s"), "{e}");
+            // The line is as long as for any other period: no 301 digits.
+            assert!(e.len() < 200, "{} characters: {e}", e.len());
+        }
     }
 }
