@@ -114,7 +114,8 @@ pub fn figures(out: &SweepOutput) -> Vec<Figure> {
                     label: format!("failed ({}), {place}", bad_x.len()),
                     x: bad_x.clone(),
                     y,
-                    color: 2,
+                    // Black: colours 1–5 are the quintiles'.
+                    color: 0,
                     style: Style::Crosses,
                 });
             }
@@ -149,5 +150,45 @@ mod tests {
         let (_, y, _) = histogram(&[2.0; 5], 20);
         assert_eq!(y.iter().sum::<f64>(), 5.0);
         assert_eq!(slug("ss_max_sq_err_mm2@1mm"), "ss_max_sq_err_mm2_1mm");
+    }
+
+    #[test]
+    fn the_failures_of_a_two_key_map_have_a_colour_no_quintile_has() {
+        let spec: neuroctl_sim::sweep::SweepSpec = serde_json::from_value(serde_json::json!({
+            "scenario": "maglev-sine-10hz", "controller": "pid", "set": [], "samples": 20, "grid": false, "seed": 1,
+            "vary": [{"keys": ["plant.mass_kg"], "dist": {"Uniform": [0.5, 1.0]}},
+                     {"keys": ["sensor.noise_v_rms"], "dist": {"Uniform": [0.0, 0.006]}}]
+        }))
+        .unwrap();
+        let samples = (0..20)
+            .map(|i| {
+                let lost = i % 4 == 0;
+                neuroctl_sim::sweep::SampleResult {
+                    index: i,
+                    params: [("plant.mass_kg".to_string(), 0.5 + 0.02 * i as f64), ("sensor.noise_v_rms".to_string(), 3e-4 * i as f64)]
+                        .into(),
+                    status: "ok".into(),
+                    reason: None,
+                    metrics: serde_json::json!({
+                        "failure": if lost { serde_json::json!("limit-cycle") } else { serde_json::Value::Null },
+                        "ss_max_sq_err_mm2": if lost { serde_json::Value::Null } else { serde_json::json!(1e-3 * i as f64) },
+                    }),
+                }
+            })
+            .collect();
+        let out = SweepOutput::new(&spec, samples, None);
+        let fig = figures(&out).into_iter().find(|f| f.name == "sweep-ss_max_sq_err_mm2").unwrap();
+        let map = &fig.panels[1].series;
+        let failed = map.iter().find(|s| s.label.starts_with("failed (5)")).expect("the failures are drawn");
+        let quintiles: Vec<&Series> = map.iter().filter(|s| !s.label.starts_with("failed")).collect();
+        assert_eq!(quintiles.len(), 5);
+        for q in quintiles {
+            assert_ne!(
+                q.color % crate::figures::PALETTE.len(),
+                failed.color % crate::figures::PALETTE.len(),
+                "{}",
+                q.label
+            );
+        }
     }
 }
