@@ -66,15 +66,14 @@ fn quick_reproduce_writes_results_traces_figures_and_a_self_contained_report() {
         .map(|e| (e["scenario"].as_str().unwrap().to_string(), e["controller"].as_str().unwrap().to_string()))
         .collect();
     pairs.sort();
+    // Every experiment each system declares (the papers' runs, the long
+    // runs and their robust twins), with its controllers.
     let mut expected = Vec::new();
-    for s in ["xy-circle", "xy-window", "xy-window-heavy", "xy-window-light", "xy-window-load"] {
-        for c in ["rrnn-smc", "rnn", "smc-pid"] {
-            expected.push((s.to_string(), c.to_string()));
-        }
-    }
-    for s in ["maglev-positioning", "maglev-sine-1hz", "maglev-sine-10hz"] {
-        for c in ["rbf-pid", "pid"] {
-            expected.push((s.to_string(), c.to_string()));
+    for sys in neuroctl_systems::REGISTRY.systems() {
+        for (s, controllers) in sys.experiments {
+            for c in *controllers {
+                expected.push((s.to_string(), c.to_string()));
+            }
         }
     }
     // The paper's RNN with its own rates, as named variants.
@@ -201,7 +200,9 @@ fn reproduce_one_paper_only_and_reject_zero_jobs() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
-    assert_eq!(r["experiments"].as_array().unwrap().len(), 6);
+    let maglev = neuroctl_systems::REGISTRY.systems().iter().find(|s| s.paper == "b").unwrap();
+    let expected: usize = maglev.experiments.iter().map(|(_, c)| c.len()).sum();
+    assert_eq!(r["experiments"].as_array().unwrap().len(), expected);
     assert!(r["experiments"].as_array().unwrap().iter().all(|e| e["scenario"].as_str().unwrap().starts_with("maglev")));
     let o = Command::new(env!("CARGO_BIN_EXE_neuroctl"))
         .args(["reproduce", "--jobs", "0", "--out", out.to_str().unwrap()])
