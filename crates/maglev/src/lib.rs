@@ -9,6 +9,7 @@
 //! - [`scenario`]: the schema (`meta.system = "maglev"`), defaults, checks.
 //! - [`sim`]: the rig (plant, sensor and actuator chains) and the loop.
 //! - [`design`]: the documented designs of the PID baseline (a family).
+//! - [`feasibility`]: the rules a drawn rig must satisfy (the claims ledger's).
 //! - [`metrics`]: the steady-state maximum squared error, failed levels.
 //! - [`reference`]: the staircase and the sine.
 //! - [`study`]: Tables 2–3 over designs × seeds, the mechanism, the noise sweep.
@@ -16,6 +17,7 @@
 #![deny(missing_docs)]
 
 pub mod design;
+pub mod feasibility;
 pub mod linear;
 pub mod metrics;
 pub mod reference;
@@ -115,6 +117,9 @@ impl SystemScenario for MaglevScenario {
             "controller.tuning.eta_i",
             "controller.tuning.eta_d",
         ]
+    }
+    fn feasibility(&self) -> Vec<neuroctl_sim::system::Feasibility> {
+        feasibility::rules(self)
     }
     fn design_report(&self) -> Option<String> {
         Some(design::report(self))

@@ -67,6 +67,52 @@ impl SystemInfo {
     }
 }
 
+/// One documented feasibility rule of a rig, evaluated on a scenario
+/// ([`SystemScenario::feasibility`]): a rig that breaks one cannot run the
+/// experiment (an actuator that cannot lift the ball, a baseline whose
+/// nominal loop is unstable), so the claims ledger never simulates it into
+/// a verdict. Every rule compares one number with one limit.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Feasibility {
+    /// A short stable id, e.g. `lift` or `baseline-stable-x`.
+    pub rule: String,
+    /// The rule in words, with its reason (docs/ledger.md lists them).
+    pub text: String,
+    /// The number the rule tests.
+    pub value: f64,
+    /// The limit it is compared with.
+    pub limit: f64,
+    /// How: [`Bound::AtLeast`] (value ≥ limit) or [`Bound::Below`] (value < limit).
+    pub bound: Bound,
+}
+
+/// How a feasibility rule compares its value with its limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Bound {
+    /// Feasible when value ≥ limit.
+    AtLeast,
+    /// Feasible when value < limit.
+    Below,
+}
+
+impl Bound {
+    /// True when `value` satisfies the bound `limit` (NaN never does).
+    pub fn holds(self, value: f64, limit: f64) -> bool {
+        match self {
+            Bound::AtLeast => value >= limit,
+            Bound::Below => value < limit,
+        }
+    }
+}
+
+impl Feasibility {
+    /// True when the rig satisfies the rule.
+    pub fn ok(&self) -> bool {
+        self.bound.holds(self.value, self.limit)
+    }
+}
+
 /// A parsed scenario of one system, behind the registry's common interface.
 pub trait SystemScenario: Debug + Send + Sync + 'static {
     /// The system's registry entry.
@@ -116,6 +162,12 @@ pub trait SystemScenario: Debug + Send + Sync + 'static {
     /// file re-derives them exactly as `--set` does.
     fn derived_keys(&self) -> &'static [&'static str] {
         &[]
+    }
+    /// The rig's feasibility rules evaluated on this scenario (empty: the
+    /// system declares none). The claims ledger checks them on every drawn
+    /// rig before it simulates it (docs/ledger.md#feasible-rigs).
+    fn feasibility(&self) -> Vec<Feasibility> {
+        Vec::new()
     }
     /// The control-design report of `neuroctl design`, if the system has one.
     fn design_report(&self) -> Option<String>;

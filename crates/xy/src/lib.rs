@@ -10,10 +10,12 @@
 //! - [`sim`]: the rig (table, encoders, drives) and the two-axis loop.
 //! - [`metrics`]: the contour error of eqs. 70–71 and the mechanism metrics.
 //! - [`design`]: the sampled linear loop of each axis and its analysis (`neuroctl design`).
+//! - [`feasibility`]: the rules a drawn rig must satisfy (the claims ledger's).
 
 #![deny(missing_docs)]
 
 pub mod design;
+pub mod feasibility;
 pub mod linear;
 pub mod metrics;
 pub mod scenario;
@@ -118,6 +120,9 @@ impl SystemScenario for XyScenario {
             "controller.y.e_scale_um",
             "controller.y.edot_scale_mm_s",
         ]
+    }
+    fn feasibility(&self) -> Vec<neuroctl_sim::system::Feasibility> {
+        feasibility::rules(self)
     }
     fn design_report(&self) -> Option<String> {
         Some(design::report(self))
