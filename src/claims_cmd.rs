@@ -34,10 +34,13 @@ fn show_run(defs: &Definitions, what: &str, samples: usize, seed: u64, quick: bo
     let p = defs.select(paper).into_iter().find(|p| p.paper == paper).ok_or_else(bad)?;
     let s = p.claims.studies.iter().find(|s| s.id == study).ok_or_else(bad)?;
     let v = s.variants.iter().find(|v| v.id == variant).ok_or_else(bad)?;
-    if index >= samples {
-        return Err(bad_input(anyhow!("--show-run {what}: index {index} ≥ --samples {samples}")));
+    let candidates = ledger::candidates(p, samples);
+    if index >= candidates {
+        return Err(bad_input(anyhow!(
+            "--show-run {what}: index {index} ≥ {candidates}, the candidates of --samples {samples}"
+        )));
     }
-    let plan = neuroctl_ledger::plan::plan_study(p, s, samples, seed, quick).map_err(|e| bad_input(anyhow!(e)))?;
+    let plan = neuroctl_ledger::plan::plan_study(p, s, candidates, seed, quick).map_err(|e| bad_input(anyhow!(e)))?;
     let ov = plan.overrides(&plan.draws[index], v).map_err(|e| bad_input(anyhow!(e)))?;
     let quote = |x: &str| format!("'{}'", x.replace('\'', "'\\''"));
     let mut cmd = format!("neuroctl run {} --controller {}", s.scenario, v.controller);
@@ -66,10 +69,12 @@ pub fn write_ledger(dir: &Path, draws: &Draws, ledger: &Ledger, figures: bool) -
         std::fs::create_dir_all(&figs)
             .with_context(|| format!("cannot create {}", figs.display()))
             .map_err(internal)?;
-        for f in neuroctl_report::claims::figures(ledger) {
-            let svg = neuroctl_report::figures::render_svg(&f).map_err(|e| internal(anyhow!(e)))?;
+        for f in
+            neuroctl_report::claims::figures(ledger).iter().chain(&neuroctl_report::claims::calibration_figures(ledger))
+        {
+            let svg = neuroctl_report::figures::render_svg(f).map_err(|e| internal(anyhow!(e)))?;
             write_text(&figs.join(format!("{}.svg", f.name)), &svg)?;
-            neuroctl_report::figures::render_png(&f, &figs.join(format!("{}.png", f.name)))
+            neuroctl_report::figures::render_png(f, &figs.join(format!("{}.png", f.name)))
                 .map_err(|e| internal(anyhow!(e)))?;
         }
     }
@@ -143,18 +148,85 @@ pub fn run_ledger(
     Ok(Some((draws, ledger)))
 }
 
-/// A one-screen summary of the ledger.
+/// A one-screen summary of the ledger: per claim the prior and the
+/// calibrated verdict, effect and interval; per study its feasible draws;
+/// per calibration its acceptance. Every line of a `--quick` ledger starts
+/// with "smoke:" (its verdicts are a smoke test's, not results).
 pub fn print_ledger(ledger: &Ledger) {
-    say!("{:<22} {:>9} {:>30} {:>8}  deciding", "claim", "paper", "ours: median [p05, p95]", "verdict");
-    for c in &ledger.claims {
-        let f = neuroctl_report::claims::fmt_stat;
-        let ours =
-            c.ours.map(|i| format!("{} [{}, {}]", f(i.median), f(i.p05), f(i.p95))).unwrap_or_else(|| "N/A".into());
-        let paper = c.def.paper_value.map(f).unwrap_or_else(|| "—".into());
-        let deciding =
-            c.deciding.iter().map(|d| format!("{} ({:+.2})", d.unknown, d.effect)).collect::<Vec<_>>().join(", ");
-        say!("{:<22} {:>9} {:>30} {:>8}  {}", c.def.id, paper, ours, c.verdict.as_str(), deciding);
+    for line in ledger_lines(ledger) {
+        say!("{line}");
     }
+}
+
+/// The lines of [`print_ledger`].
+pub fn ledger_lines(ledger: &Ledger) -> Vec<String> {
+    use neuroctl_ledger::evaluate::Judgement;
+    let f = neuroctl_report::claims::fmt_stat;
+    let smoke = if ledger.spec.quick { "smoke: " } else { "" };
+    let mut out = Vec::new();
+    let cell = |j: Option<&Judgement>| match j {
+        Some(j) => {
+            let iv =
+                j.ours.map(|i| format!("{} [{}, {}]", f(i.median), f(i.p05), f(i.p95))).unwrap_or_else(|| "N/A".into());
+            format!("{:<13} {:<10} {:>28} n={:<3}", j.verdict.as_str(), j.effect.as_str(), iv, j.counts.compared)
+        }
+        None => format!("{:<13} {:<10} {:>28} {:<5}", "—", "", "", ""),
+    };
+    out.push(format!(
+        "{smoke}{:<22} {:>9}  {:<60}  {}",
+        "claim",
+        "paper",
+        "prior: verdict, effect, median [p05, p95], compared",
+        "calibrated: verdict, effect, median [p05, p95], compared"
+    ));
+    for c in &ledger.claims {
+        let paper = c.def.paper_value.map(f).unwrap_or_else(|| "—".into());
+        let target = if c.calibration_target { " (target)" } else { "" };
+        out.push(format!(
+            "{smoke}{:<22} {:>9}  {:<60}  {}{target}",
+            c.def.id,
+            paper,
+            cell(Some(&c.prior)),
+            cell(c.calibrated.as_ref())
+        ));
+    }
+    for s in &ledger.studies {
+        let inf: Vec<String> = s.prior.infeasible.iter().map(|(r, n)| format!("{r} {n}")).collect();
+        out.push(format!(
+            "{smoke}study {}/{}: {} feasible of {} drawn{}; {} of {} candidates feasible",
+            s.paper,
+            s.id,
+            s.prior.feasible,
+            s.prior.draws,
+            if inf.is_empty() { String::new() } else { format!(" (infeasible: {})", inf.join(", ")) },
+            s.pool.feasible,
+            s.pool.draws
+        ));
+    }
+    for c in &ledger.calibrations {
+        let moved: Vec<&str> = c.posterior.iter().filter(|p| p.moved).map(|p| p.unknown.id.as_str()).collect();
+        out.push(format!(
+            "{smoke}calibration {} (paper {}): {} accepted of {} simulated ({:.1} %), ESS {:.0}{}; moved: {}",
+            c.def.id,
+            c.paper,
+            c.accepted.len(),
+            c.simulated,
+            100.0 * c.acceptance_rate,
+            c.ess,
+            if c.untestable {
+                format!(", fewer than {}: calibrated verdicts untestable", c.def.min_accepted)
+            } else {
+                String::new()
+            },
+            if moved.is_empty() { "none".to_string() } else { moved.join(", ") }
+        ));
+        if c.untestable {
+            for k in &c.closest {
+                out.push(format!("{smoke}  closest candidate {}: distance {}", k.index, f(k.distance)));
+            }
+        }
+    }
+    out
 }
 
 pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
@@ -179,7 +251,8 @@ pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
     print_ledger(&ledger);
     let runs: usize = draws.studies.iter().map(|s| s.draws.iter().map(|d| d.runs.len()).sum::<usize>()).sum();
     say!(
-        "{} claims, {} draws per study{}, {runs} runs; wrote {}/claims.json, draws.json{}; wall time {:.2} s",
+        "{}{} claims, {} draws per study{}, {runs} runs; wrote {}/claims.json, draws.json{}; wall time {:.2} s",
+        if a.quick { "smoke: " } else { "" },
         ledger.claims.len(),
         samples,
         draws.shard.as_ref().map(|s| format!(" (shard {s})")).unwrap_or_default(),
@@ -199,6 +272,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u8, Failure> {
             .map_err(|e| bad_input(anyhow!("{}: not a claims draws.json ({e})", p.display())))?;
         parts.push(part);
     }
+    let parts_for_rerun = parts.clone();
     let merged = claims::merge(parts).map_err(|e| bad_input(anyhow!(e)))?;
     let defs = definitions()?;
     if merged.spec.definitions != defs.digests {
@@ -207,9 +281,21 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u8, Failure> {
         )));
     }
     let defs = if merged.spec.only.is_empty() { defs } else { defs.restrict(&merged.spec.only).map_err(bad_input)? };
+    // The shards against their plan (as `sweep --resume` checks its
+    // samples), and one run of each shard re-run bit for bit.
+    claims::verify(&defs, &merged).map_err(|e| bad_input(anyhow!("claims-merge: {e}")))?;
+    for (d, part) in dirs.iter().zip(&parts_for_rerun) {
+        claims::ledger::rerun_first(&defs, part)
+            .map_err(|e| bad_input(anyhow!("claims-merge: {}: {e}", d.display())))?;
+    }
     let ledger = claims::evaluate(&defs, &merged).map_err(|e| internal(anyhow!(e)))?;
     write_ledger(out, &merged, &ledger, true)?;
     print_ledger(&ledger);
-    say!("merged {} shards into {}/claims.json", dirs.len(), out.display());
+    say!(
+        "{}merged {} shards into {}/claims.json",
+        if merged.spec.quick { "smoke: " } else { "" },
+        dirs.len(),
+        out.display()
+    );
     Ok(0)
 }

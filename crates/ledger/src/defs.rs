@@ -8,6 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::stats::Test;
 use neuroctl_sim::sweep::{parse_vary, Dist};
 
+/// The largest calibration pool (candidates per draw asked for): bounds the
+/// runs a definitions file can ask for.
+pub const MAX_POOL: usize = 16;
+
 /// `(file name, text)` of every definitions file, in load order.
 pub const FILES: &[(&str, &str)] = &[
     ("paper-a.toml", include_str!("../../../claims/paper-a.toml")),
@@ -194,6 +198,9 @@ pub enum Kind {
     GeomeanRatio,
     /// The largest reference.
     Max,
+    /// The one reference's value itself (an absolute entry of a paper's
+    /// table); a lost level or a fault is +∞.
+    Value,
 }
 
 /// One claim (`[[claim]]`).
@@ -226,12 +233,31 @@ pub struct ClaimDef {
     pub paper_value: Option<f64>,
     /// The test.
     pub test: TestDef,
+    /// The equivalence band `[lo, hi]` of the statistic: a 90 % interval
+    /// inside it is `no-difference` (docs/ledger.md#verdicts).
+    #[serde(default)]
+    pub equivalence: Option<Vec<f64>>,
+    /// Why the band is that wide.
+    #[serde(default)]
+    pub equivalence_source: Option<String>,
 }
 
 impl ClaimDef {
     /// Every reference the claim reads.
     pub fn references(&self) -> impl Iterator<Item = &String> {
         self.num.iter().chain(&self.den).chain(&self.refs)
+    }
+
+    /// The equivalence band, checked: `(lo, hi)` with lo ≤ 1 ≤ hi finite.
+    pub fn band(&self) -> Result<Option<(f64, f64)>, String> {
+        match (&self.equivalence, &self.equivalence_source) {
+            (None, None) => Ok(None),
+            (Some(b), Some(src)) if !src.trim().is_empty() => match b[..] {
+                [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => Ok(Some((lo, hi))),
+                _ => Err(format!("equivalence {b:?}: needs [lo, hi] with lo < hi, finite")),
+            },
+            _ => Err("equivalence and equivalence_source go together".into()),
+        }
     }
 
     /// The parsed test.
@@ -267,6 +293,68 @@ pub struct ClaimsFile {
     /// Its claims.
     #[serde(rename = "claim")]
     pub claims: Vec<ClaimDef>,
+    /// The calibration of its unknowns on its baseline's evidence.
+    #[serde(default)]
+    pub calibration: Option<CalibrationDef>,
+}
+
+/// `[calibration]`: approximate Bayesian computation (rejection) of the
+/// paper's unknowns on what the paper reports for its *baseline*
+/// (docs/ledger.md#calibration).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationDef {
+    /// Its name.
+    pub id: String,
+    /// What it conditions on, in words.
+    pub text: String,
+    /// Where the paper reports it.
+    pub source: String,
+    /// Candidate draws per study: `pool` × the ledger's draws.
+    pub pool: usize,
+    /// A value target matches when ours lies within a factor `band` of the paper's.
+    pub band: f64,
+    /// Why the band is that wide.
+    pub band_source: String,
+    /// A candidate is accepted when its distance is at most this.
+    pub tolerance: f64,
+    /// Fewer accepted candidates than this: the calibrated verdicts are `untestable`.
+    pub min_accepted: usize,
+    /// The studies judged on the accepted candidates (default: every study of the paper).
+    #[serde(default)]
+    pub studies: Option<Vec<String>>,
+    /// The paper's baseline numbers.
+    #[serde(rename = "target")]
+    pub targets: Vec<TargetDef>,
+}
+
+/// One number the paper reports for its baseline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetDef {
+    /// `STUDY/VARIANT:OBSERVABLE`.
+    #[serde(rename = "ref")]
+    pub reference: String,
+    /// The paper's value (absent for a `lost` target).
+    #[serde(default)]
+    pub value: Option<f64>,
+    /// The paper reports the level lost (N/A).
+    #[serde(default)]
+    pub lost: bool,
+}
+
+impl TargetDef {
+    /// `(study, "VARIANT:OBSERVABLE")`.
+    pub fn split(&self) -> Option<(&str, &str)> {
+        self.reference.split_once('/')
+    }
+}
+
+impl CalibrationDef {
+    /// True when study `id` is judged on the accepted candidates.
+    pub fn judges(&self, id: &str) -> bool {
+        self.studies.as_ref().is_none_or(|s| s.iter().any(|x| x == id))
+    }
 }
 
 /// A priors file.
@@ -315,7 +403,9 @@ fn parse_file<T: serde::de::DeserializeOwned>(name: &str, text: &str) -> Result<
 }
 
 fn check_prior(file: &str, p: &PriorDef) -> Result<(), DefsError> {
-    if p.keys.is_empty() || p.keys.iter().any(|k| k.trim().is_empty()) {
+    // A fixed estimate without a scenario key (the untrained initial
+    // network) lists no keys; every other prior names at least one.
+    if (p.keys.is_empty() && p.fixed.is_none()) || p.keys.iter().any(|k| k.trim().is_empty()) {
         return Err(err(file, format!("prior `{}`: keys must be non-empty", p.id)));
     }
     match (&p.dist, &p.pending, &p.fixed) {
@@ -378,8 +468,19 @@ impl Definitions {
         }
         for p in &mut out.papers {
             p.claims.claims.retain(|c| ids.contains(&c.id));
-            let used: BTreeSet<String> = p.claims.claims.iter().map(|c| c.study.clone()).collect();
+            let mut used: BTreeSet<String> = p.claims.claims.iter().map(|c| c.study.clone()).collect();
+            // A calibrated study needs the calibration's target studies.
+            if let Some(cal) = &p.claims.calibration {
+                if used.iter().any(|s| cal.judges(s)) {
+                    used.extend(cal.targets.iter().filter_map(|t| t.split()).map(|(s, _)| s.to_string()));
+                }
+            }
             p.claims.studies.retain(|s| used.contains(&s.id));
+            if let Some(cal) = &mut p.claims.calibration {
+                if let Some(st) = &mut cal.studies {
+                    st.retain(|s| used.contains(s));
+                }
+            }
         }
         Ok(out)
     }
@@ -430,7 +531,11 @@ impl Definitions {
                     if q.active() {
                         if let Ok(PriorDist::Numeric(_)) = parse_dist(&q.keys, q.dist.as_deref().unwrap_or("")) {
                             for k in &q.keys {
-                                if neuroctl_sim::overrides::get_number(&table, k).is_none() {
+                                // A number, or (for a factor) an array of numbers.
+                                let array = neuroctl_sim::overrides::get_value(&table, k)
+                                    .and_then(|v| v.as_array())
+                                    .is_some_and(|a| !a.is_empty() && a.iter().all(|x| x.is_float() || x.is_integer()));
+                                if neuroctl_sim::overrides::get_number(&table, k).is_none() && !array {
                                     return Err(err(&file, format!("prior `{}`: `{k}` is not numeric", q.id)));
                                 }
                             }
@@ -546,11 +651,49 @@ impl PaperDefs {
                 Kind::Ratio | Kind::WorstFactor | Kind::GeomeanRatio if cl.num.is_empty() || cl.den.is_empty() => {
                     return Err(bad("needs num and den".into()))
                 }
-                Kind::Holds | Kind::Max if cl.refs.is_empty() => return Err(bad("needs refs".into())),
+                Kind::Holds | Kind::Max | Kind::Value if cl.refs.is_empty() => return Err(bad("needs refs".into())),
                 _ => {}
             }
             if pairs && cl.num.len() != cl.den.len() {
                 return Err(bad("num and den must pair up".into()));
+            }
+            if cl.statistic == Kind::Value && cl.refs.len() != 1 {
+                return Err(bad("a `value` statistic reads exactly one reference".into()));
+            }
+            cl.band().map_err(bad)?;
+        }
+        if let Some(cal) = &c.calibration {
+            let bad = |m: String| err(file, format!("calibration `{}`: {m}", cal.id));
+            if cal.pool == 0 || cal.pool > MAX_POOL {
+                return Err(bad(format!("pool must be 1 … {MAX_POOL}")));
+            }
+            if !(cal.band.is_finite() && cal.band > 1.0) {
+                return Err(bad("band must be a factor > 1".into()));
+            }
+            if !(cal.tolerance.is_finite() && cal.tolerance > 0.0) || cal.min_accepted == 0 {
+                return Err(bad("tolerance must be > 0 and min_accepted ≥ 1".into()));
+            }
+            if cal.targets.is_empty() {
+                return Err(bad("needs at least one target".into()));
+            }
+            for s in cal.studies.iter().flatten() {
+                if !studies.contains_key(s.as_str()) {
+                    return Err(bad(format!("no study `{s}`")));
+                }
+            }
+            for t in &cal.targets {
+                let (st, r) =
+                    t.split().ok_or_else(|| bad(format!("`{}` is not STUDY/VARIANT:OBSERVABLE", t.reference)))?;
+                let vids = studies.get(st).ok_or_else(|| bad(format!("`{}`: no study `{st}`", t.reference)))?;
+                match r.split_once(':') {
+                    Some((v, m)) if vids.contains(v) && !m.is_empty() => {}
+                    _ => return Err(bad(format!("`{}`: no such variant in study `{st}`", t.reference))),
+                }
+                match (t.value, t.lost) {
+                    (Some(v), false) if v.is_finite() && v > 0.0 => {}
+                    (None, true) => {}
+                    _ => return Err(bad(format!("`{}`: give a positive value or lost = true", t.reference))),
+                }
             }
         }
         Ok(())

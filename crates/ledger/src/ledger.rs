@@ -1,28 +1,45 @@
-//! Running the draws (in parallel, sharded), merging shards, and evaluating
-//! the ledger: per claim the statistic over the draws, its interval, the
-//! verdict and what decides it.
+//! Running the draws (in parallel, sharded), merging shards and checking
+//! them against their plan: which candidate draws are feasible, which form
+//! the prior ledger, which the calibration accepts, and which runs each
+//! needs.
+//!
+//! ```text
+//! candidates      C = pool × N per paper (pool: the paper's [calibration]; N: --samples)
+//! feasible        every feasibility rule of the study's rig holds (the rig loads)
+//! prior set P_s   the first N feasible candidates of study s (rejection: the count of
+//!                 the infeasible ones before them is kept)
+//! prior runs      P_s: every variant
+//! stages          a candidate feasible for every target study runs the target variants
+//!                 (the baseline) one target study at a time, in the order the targets
+//!                 list them, and stops as soon as a target misses (d > tolerance)
+//! accepted        the targets' distance ≤ tolerance (abc.rs): every variant of each
+//!                 judged study it is feasible for
+//! ```
+//!
+//! An infeasible candidate is never simulated; a candidate whose baseline
+//! misses the calibration runs nothing more.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use serde_json::{json, Value};
 
-use super::defs::{ClaimDef, Definitions, Kind};
+use super::abc::{self, TargetOutcome};
+use super::defs::{fnv1a64, CalibrationDef, Definitions, PaperDefs};
 use super::plan::{plan_study, StudyPlan, Unknown};
-use super::stats::{self, Interval, Test, Verdict};
+use neuroctl_sim::system::Bound;
 
 /// Everything that defines a ledger run (shards must agree on it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LedgerSpec {
     /// `a`, `b` or `all`.
     pub paper: String,
-    /// Draws per study.
+    /// Feasible draws per study in the prior ledger.
     pub samples: usize,
     /// The ledger seed.
     pub seed: u64,
-    /// Shortened scenarios.
+    /// Shortened scenarios: a smoke test.
     pub quick: bool,
     /// Digest of every definitions file.
     pub definitions: BTreeMap<String, String>,
@@ -40,24 +57,67 @@ pub struct RunRecord {
     pub status: String,
     /// The fault or validation message.
     pub reason: Option<String>,
+    /// `sim.seed` as the run's scenario held it (none when invalid).
+    pub seed: Option<u64>,
+    /// The unknowns' values as the run's scenario held them (the pairing check).
+    pub values: Vec<Option<f64>>,
     /// The observables (`null` when absent).
     pub observables: BTreeMap<String, Option<f64>>,
+    /// FNV-1a of the record (with its study, draw and variant): a merge
+    /// refuses a record edited after its run.
+    pub digest: String,
 }
 
-/// One draw of a study.
+/// One feasibility rule on one rig.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RuleRecord {
+    /// Its id.
+    pub rule: String,
+    /// The value it tests (`null`: not computable).
+    pub value: Option<f64>,
+    /// The limit.
+    pub limit: Option<f64>,
+    /// How they compare.
+    pub bound: Bound,
+    /// The rule holds.
+    pub ok: bool,
+}
+
+/// One candidate draw of a study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DrawRecord {
-    /// Index in the study.
+    /// Index among the candidates.
     pub index: usize,
     /// The runs' `sim.seed`.
     pub seed: u64,
     /// The unknowns' values (a choice: its index).
     pub values: Vec<f64>,
-    /// Variant id → its run.
+    /// Why the rig does not load (its drawn values fail a check): infeasible.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub invalid: Option<String>,
+    /// The feasibility rules on the rig.
+    pub rules: Vec<RuleRecord>,
+    /// Variant id → its run (none for an infeasible draw).
     pub runs: BTreeMap<String, RunRecord>,
 }
 
-/// One study's draws.
+impl DrawRecord {
+    /// The rig loads and every rule holds.
+    pub fn feasible(&self) -> bool {
+        self.invalid.is_none() && self.rules.iter().all(|r| r.ok)
+    }
+}
+
+/// A feasibility rule's text, once per study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RuleText {
+    /// Its id.
+    pub rule: String,
+    /// The rule in words.
+    pub text: String,
+}
+
+/// One study's candidate draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudyRecord {
     /// `a` or `b`.
@@ -68,6 +128,10 @@ pub struct StudyRecord {
     pub scenario: String,
     /// Its unknowns, in the order of `values`.
     pub unknowns: Vec<Unknown>,
+    /// Its rig's feasibility rules.
+    pub rules: Vec<RuleText>,
+    /// Candidates of the whole ledger (a shard holds a slice).
+    pub candidates: usize,
     /// The draws, by index.
     pub draws: Vec<DrawRecord>,
 }
@@ -84,39 +148,322 @@ pub struct Draws {
     pub studies: Vec<StudyRecord>,
 }
 
+/// The candidates of a paper: `pool × samples` (pool 1 without a calibration).
+pub fn candidates(p: &PaperDefs, samples: usize) -> usize {
+    p.claims.calibration.as_ref().map_or(1, |c| c.pool) * samples
+}
+
+/// One paper's planned studies.
+#[derive(Debug, Clone)]
+pub struct PaperPlan {
+    /// The paper's definitions.
+    pub defs: PaperDefs,
+    /// Candidates per study.
+    pub candidates: usize,
+    /// Its studies, in file order.
+    pub studies: Vec<StudyPlan>,
+}
+
+impl PaperPlan {
+    /// The calibration, if the paper has one.
+    pub fn calibration(&self) -> Option<&CalibrationDef> {
+        self.defs.claims.calibration.as_ref()
+    }
+
+    /// The index of study `id`.
+    pub fn study(&self, id: &str) -> Option<usize> {
+        self.studies.iter().position(|s| s.def.id == id)
+    }
+
+    /// The target studies of the calibration and, per study, the target
+    /// variants (the baseline runs the distance needs).
+    pub fn target_variants(&self) -> BTreeMap<usize, BTreeSet<String>> {
+        self.stages().into_iter().collect()
+    }
+
+    /// The calibration's stages: its target studies in the order their
+    /// first target is listed, each with its target variants. A candidate
+    /// runs a stage only while the targets of the stages before it are
+    /// within the tolerance (the distance is a maximum: once one target
+    /// misses, the candidate is rejected whatever the others give).
+    pub fn stages(&self) -> Vec<(usize, BTreeSet<String>)> {
+        let mut out: Vec<(usize, BTreeSet<String>)> = Vec::new();
+        for t in self.calibration().iter().flat_map(|c| &c.targets) {
+            if let Some((st, r)) = t.split() {
+                if let (Some(s), Some((v, _))) = (self.study(st), r.split_once(':')) {
+                    match out.iter_mut().find(|(x, _)| *x == s) {
+                        Some((_, vs)) => {
+                            vs.insert(v.to_string());
+                        }
+                        None => out.push((s, [v.to_string()].into_iter().collect())),
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The distance of a candidate over the targets of the studies `done`
+/// only (a lower bound of its distance: the distance is their maximum).
+pub fn partial_distance(
+    plan: &PaperPlan,
+    cal: &CalibrationDef,
+    done: &BTreeSet<usize>,
+    runs: &dyn Fn(usize, &str) -> Option<f64>,
+) -> f64 {
+    cal.targets
+        .iter()
+        .filter(|t| t.split().and_then(|(st, _)| plan.study(st)).is_some_and(|s| done.contains(&s)))
+        .map(|t| abc::target_distance(t, target_value(plan, runs, &t.reference), cal.band))
+        .fold(0.0, f64::max)
+}
+
 /// Plans every study of the selected papers.
-pub fn plan_all(defs: &Definitions, spec: &LedgerSpec) -> Result<Vec<StudyPlan>, String> {
+pub fn plan_all(defs: &Definitions, spec: &LedgerSpec) -> Result<Vec<PaperPlan>, String> {
     let mut plans = Vec::new();
     for p in defs.select(&spec.paper) {
-        for s in &p.claims.studies {
-            plans.push(plan_study(p, s, spec.samples, spec.seed, spec.quick)?);
-        }
+        let c = candidates(p, spec.samples);
+        let studies = p
+            .claims
+            .studies
+            .iter()
+            .map(|s| plan_study(p, s, c, spec.seed, spec.quick))
+            .collect::<Result<Vec<_>, _>>()?;
+        plans.push(PaperPlan { defs: p.clone(), candidates: c, studies });
     }
     Ok(plans)
 }
 
-fn run_one(plan: &StudyPlan, d: &super::plan::Draw, v: &super::defs::VariantDef) -> RunRecord {
-    let invalid =
-        |reason: String| RunRecord { status: "invalid".into(), reason: Some(reason), observables: BTreeMap::new() };
-    let ov = match plan.drawn_overrides(d, v) {
-        Ok(ov) => ov,
-        Err(e) => return invalid(e),
+/// A number for a rule record: finite or none.
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// One rig's feasibility: its rules, and why it does not load (if it does not).
+pub type RigCheck = (Vec<RuleRecord>, Option<String>);
+
+/// The feasibility of every candidate of every study of `plan`:
+/// `[study][candidate]`.
+pub fn feasibility(plan: &PaperPlan) -> Vec<Vec<RigCheck>> {
+    let cells: Vec<(usize, usize)> =
+        (0..plan.studies.len()).flat_map(|s| (0..plan.candidates).map(move |i| (s, i))).collect();
+    let out: Vec<RigCheck> = cells
+        .par_iter()
+        .map(|&(s, i)| {
+            let st = &plan.studies[s];
+            match st.feasibility(&st.draws[i]) {
+                Ok(rules) => (
+                    rules
+                        .iter()
+                        .map(|f| RuleRecord {
+                            rule: f.rule.clone(),
+                            value: finite(f.value),
+                            limit: finite(f.limit),
+                            bound: f.bound,
+                            ok: f.ok(),
+                        })
+                        .collect(),
+                    None,
+                ),
+                Err(e) => (Vec::new(), Some(e)),
+            }
+        })
+        .collect();
+    let mut it = out.into_iter();
+    (0..plan.studies.len()).map(|_| it.by_ref().take(plan.candidates).collect()).collect()
+}
+
+/// The rule texts of a study: from the first candidate whose rig loads.
+fn rule_texts(st: &StudyPlan) -> Vec<RuleText> {
+    st.draws
+        .iter()
+        .find_map(|d| st.feasibility(d).ok())
+        .map(|r| r.into_iter().map(|f| RuleText { rule: f.rule, text: f.text }).collect())
+        .unwrap_or_default()
+}
+
+/// The prior set of each study: the first `n` feasible candidates, and the
+/// number of candidates examined to find them (all when fewer are feasible).
+pub fn prior_sets(feasible: &[Vec<bool>], n: usize) -> Vec<(BTreeSet<usize>, usize)> {
+    feasible
+        .iter()
+        .map(|f| {
+            let mut set = BTreeSet::new();
+            let mut examined = f.len();
+            for (i, ok) in f.iter().enumerate() {
+                if set.len() == n {
+                    examined = i;
+                    break;
+                }
+                if *ok {
+                    set.insert(i);
+                }
+            }
+            (set, examined)
+        })
+        .collect()
+}
+
+/// A target's value in candidate `i`: the observable of the target
+/// study's run, `None` when lost, faulted or not run.
+pub fn target_value(plan: &PaperPlan, runs: &dyn Fn(usize, &str) -> Option<f64>, reference: &str) -> Option<f64> {
+    let (st, r) = reference.split_once('/')?;
+    runs(plan.study(st)?, r)
+}
+
+/// The calibration outcome of one candidate: its targets and distance. A
+/// target whose run was not made (the candidate stopped at an earlier
+/// stage) has a NaN distance and does not count: the distance is then
+/// that of the stages run, already above the tolerance.
+pub fn candidate_distance(
+    plan: &PaperPlan,
+    cal: &CalibrationDef,
+    runs: &dyn Fn(usize, &str) -> Option<f64>,
+    ran: &dyn Fn(usize, &str) -> bool,
+) -> (f64, Vec<TargetOutcome>) {
+    let outcomes: Vec<TargetOutcome> = cal
+        .targets
+        .iter()
+        .map(|t| {
+            let made = t
+                .split()
+                .and_then(|(st, r)| Some((plan.study(st)?, r.split_once(':')?.0)))
+                .is_some_and(|(s, v)| ran(s, v));
+            let ours = target_value(plan, runs, &t.reference);
+            TargetOutcome {
+                reference: t.reference.clone(),
+                paper: t.value,
+                ours,
+                distance: if made { abc::target_distance(t, ours, cal.band) } else { f64::NAN },
+            }
+        })
+        .collect();
+    (abc::distance(&outcomes), outcomes)
+}
+
+/// The value of `VARIANT:OBSERVABLE` in a draw record (`None`: absent).
+pub fn observable(d: &DrawRecord, r: &str) -> Option<f64> {
+    let (v, m) = r.split_once(':')?;
+    d.runs.get(v)?.observables.get(m).copied().flatten()
+}
+
+/// What a paper's candidates need, given their feasibility and (for phase
+/// 2) the phase-1 runs: per study and candidate the variants to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    /// `[study]`: the prior set and the candidates examined for it.
+    pub prior: Vec<(BTreeSet<usize>, usize)>,
+    /// `[study][candidate]`: feasible.
+    pub feasible: Vec<Vec<bool>>,
+    /// Candidates feasible for every target study (the calibration's pool).
+    pub calibrated_pool: BTreeSet<usize>,
+}
+
+impl Selection {
+    /// The selection of `plan` from its feasibility.
+    pub fn new(plan: &PaperPlan, feasible: Vec<Vec<bool>>, samples: usize) -> Self {
+        let prior = prior_sets(&feasible, samples);
+        let targets = plan.target_variants();
+        let calibrated_pool = if plan.calibration().is_some() {
+            (0..plan.candidates).filter(|&i| targets.keys().all(|&s| feasible[s][i])).collect()
+        } else {
+            BTreeSet::new()
+        };
+        Self { prior, feasible, calibrated_pool }
+    }
+
+    /// The variants of study `s` the prior ledger runs in candidate `i`.
+    pub fn prior_runs(&self, plan: &PaperPlan, s: usize, i: usize) -> BTreeSet<String> {
+        if self.prior[s].0.contains(&i) {
+            plan.studies[s].def.variants.iter().map(|v| v.id.clone()).collect()
+        } else {
+            BTreeSet::new()
+        }
+    }
+
+    /// Every run candidate `i` needs, per study, given the runs made so
+    /// far (`runs`: an observable of a study's run, `None` when absent):
+    /// the prior ledger's; then the calibration's stages while its targets
+    /// stay within the tolerance; then, accepted, every variant of each
+    /// judged study the candidate is feasible for. Returns the runs and
+    /// whether the candidate is accepted; a stage whose runs are missing
+    /// from `runs` ends the walk (its decision is not known yet).
+    pub fn expected(
+        &self,
+        plan: &PaperPlan,
+        i: usize,
+        runs: &dyn Fn(usize, &str) -> Option<f64>,
+        ran: &dyn Fn(usize, &str) -> bool,
+    ) -> (Vec<BTreeSet<String>>, Option<bool>) {
+        let mut want: Vec<BTreeSet<String>> = (0..plan.studies.len()).map(|s| self.prior_runs(plan, s, i)).collect();
+        let Some(cal) = plan.calibration() else { return (want, Some(false)) };
+        if !self.calibrated_pool.contains(&i) {
+            return (want, Some(false));
+        }
+        let mut done = BTreeSet::new();
+        for (s, vars) in plan.stages() {
+            want[s].extend(vars.iter().cloned());
+            if !vars.iter().all(|v| ran(s, v)) {
+                return (want, None);
+            }
+            done.insert(s);
+            if partial_distance(plan, cal, &done, runs) > cal.tolerance {
+                return (want, Some(false));
+            }
+        }
+        for (s, w) in want.iter_mut().enumerate() {
+            if cal.judges(&plan.studies[s].def.id) && self.feasible[s][i] {
+                w.extend(plan.studies[s].def.variants.iter().map(|v| v.id.clone()));
+            }
+        }
+        (want, Some(true))
+    }
+}
+
+/// The digest of a run record (module docs of [`RunRecord::digest`]).
+pub fn run_digest(study: &str, index: usize, variant: &str, r: &RunRecord) -> String {
+    let obs = serde_json::to_string(&r.observables).unwrap_or_default();
+    let text = format!(
+        "{study}/{index}/{variant}/{:?}/{}/{:?}/{:?}/{obs}",
+        r.seed,
+        r.status,
+        r.reason,
+        r.values.iter().map(|v| v.map(f64::to_bits)).collect::<Vec<_>>()
+    );
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// Runs variant `variant` of study plan `st` in its draw `d`.
+pub fn run_one(st: &StudyPlan, d: usize, variant: &str) -> RunRecord {
+    let draw = &st.draws[d];
+    let rec = |status: &str, reason: Option<String>, seed, values, observables| {
+        let mut r = RunRecord { status: status.into(), reason, seed, values, observables, digest: String::new() };
+        r.digest = run_digest(&st.def.id, draw.index, variant, &r);
+        r
     };
-    let template = match &plan.template {
-        Ok(t) => t,
-        Err(e) => return invalid(e.clone()),
+    let Some(v) = st.def.variants.iter().find(|v| v.id == variant) else {
+        return rec("invalid", Some(format!("no variant `{variant}`")), None, Vec::new(), BTreeMap::new());
     };
-    let s = match template.instantiate(&ov) {
+    let invalid = |reason: String| (reason, None::<u64>);
+    let scenario = st
+        .drawn_overrides(draw, v)
+        .map_err(invalid)
+        .and_then(|ov| st.template.as_ref().map_err(|e| invalid(e.clone())).map(|t| (t, ov)))
+        .and_then(|(t, ov)| t.instantiate(&ov).map_err(|e| invalid(super::plan::short_reason(&e.to_string()))));
+    let s = match scenario {
         Ok(s) => s,
-        Err(e) => return invalid(e.to_string()),
+        Err((reason, _)) => return rec("invalid", Some(reason), None, Vec::new(), BTreeMap::new()),
     };
+    let table = s.resolved_table();
+    let seed = s.sim().seed;
+    let values = st.read_back(&table);
     match neuroctl_sim::run(&s, Some(&v.controller)) {
-        Ok((r, trace)) => RunRecord {
-            status: r.status.into(),
-            reason: r.fault.clone(),
-            observables: super::observe::observe(&s, &trace, &r.metrics),
-        },
-        Err(e) => invalid(e.to_string()),
+        Ok((r, trace)) => {
+            let obs = super::observe::observe(&s, &trace, &r.metrics);
+            rec(r.status, r.fault.clone(), Some(seed), values, obs)
+        }
+        Err(e) => rec("invalid", Some(e.to_string()), Some(seed), values, BTreeMap::new()),
     }
 }
 
@@ -134,55 +481,114 @@ pub fn run_draws<F>(
 where
     F: Fn(usize, usize) + Sync,
 {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    pool.install(|| run_draws_in_pool(defs, spec, shard, cancel, &on_done))
+}
+
+type Work = (usize, usize, usize, String); // (paper, study, candidate, variant)
+
+fn run_draws_in_pool(
+    defs: &Definitions,
+    spec: &LedgerSpec,
+    shard: Option<(usize, usize)>,
+    cancel: &AtomicBool,
+    on_done: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Draws, String> {
     let plans = plan_all(defs, spec)?;
-    let range = shard.map(|s| neuroctl_sim::sweep::shard_range(spec.samples, s)).unwrap_or(0..spec.samples);
-    let work: Vec<(usize, usize, usize)> = plans
+    let feas: Vec<Vec<Vec<RigCheck>>> = plans.iter().map(feasibility).collect();
+    let selections: Vec<Selection> = plans
         .iter()
-        .enumerate()
-        .flat_map(|(p, plan)| {
-            let r = range.clone();
-            (0..plan.def.variants.len()).flat_map(move |v| r.clone().map(move |d| (p, d, v)))
+        .zip(&feas)
+        .map(|(p, f)| {
+            let ok = f
+                .iter()
+                .map(|st| st.iter().map(|(r, inv)| inv.is_none() && r.iter().all(|x| x.ok)).collect())
+                .collect();
+            Selection::new(p, ok, spec.samples)
         })
         .collect();
-    let total = work.len();
+    let ranges: Vec<std::ops::Range<usize>> = plans
+        .iter()
+        .map(|p| shard.map(|s| neuroctl_sim::sweep::shard_range(p.candidates, s)).unwrap_or(0..p.candidates))
+        .collect();
     let done = AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
-    let results: Vec<Option<RunRecord>> = pool.install(|| {
-        work.par_iter()
-            .map(|&(p, d, v)| {
+    let total = AtomicUsize::new(0);
+    let mut results: BTreeMap<(usize, usize, usize), BTreeMap<String, RunRecord>> = BTreeMap::new();
+    let run = |work: &[Work], results: &mut BTreeMap<(usize, usize, usize), BTreeMap<String, RunRecord>>| {
+        total.fetch_add(work.len(), Ordering::SeqCst);
+        let out: Vec<Option<RunRecord>> = work
+            .par_iter()
+            .map(|(p, s, i, v)| {
                 if cancel.load(Ordering::SeqCst) {
                     return None;
                 }
-                let r = run_one(&plans[p], &plans[p].draws[d], &plans[p].def.variants[v]);
-                on_done(done.fetch_add(1, Ordering::SeqCst) + 1, total);
+                let r = run_one(&plans[*p].studies[*s], *i, v);
+                on_done(done.fetch_add(1, Ordering::SeqCst) + 1, total.load(Ordering::SeqCst));
                 Some(r)
             })
-            .collect()
-    });
-    let mut studies: Vec<StudyRecord> = plans
-        .iter()
-        .map(|plan| StudyRecord {
-            paper: plan.paper.clone(),
-            id: plan.def.id.clone(),
-            scenario: plan.def.scenario.clone(),
-            unknowns: plan.unknowns.clone(),
-            draws: plan.draws[range.clone()]
-                .iter()
-                .map(|d| DrawRecord { index: d.index, seed: d.seed, values: d.values.clone(), runs: BTreeMap::new() })
-                .collect(),
-        })
-        .collect();
-    for (&(p, d, v), r) in work.iter().zip(results) {
-        if let Some(r) = r {
-            let vid = plans[p].def.variants[v].id.clone();
-            studies[p].draws[d - range.start].runs.insert(vid, r);
+            .collect();
+        for ((p, s, i, v), r) in work.iter().zip(out) {
+            if let Some(r) = r {
+                results.entry((*p, *s, *i)).or_default().insert(v.clone(), r);
+            }
         }
+    };
+    // Rounds: every candidate's next runs, as far as its decisions are
+    // known (the prior ledger's first; then a calibration stage at a time,
+    // a candidate dropping out as soon as a target misses; then the
+    // accepted candidates' remaining runs), until no candidate needs more.
+    loop {
+        let mut work: Vec<Work> = Vec::new();
+        for (p, plan) in plans.iter().enumerate() {
+            for i in ranges[p].clone() {
+                let obs = |s: usize, r: &str| {
+                    let (v, m) = r.split_once(':')?;
+                    results.get(&(p, s, i))?.get(v)?.observables.get(m).copied().flatten()
+                };
+                let ran = |s: usize, v: &str| results.get(&(p, s, i)).is_some_and(|m| m.contains_key(v));
+                let (want, _) = selections[p].expected(plan, i, &obs, &ran);
+                for (s, vars) in want.iter().enumerate() {
+                    for v in vars {
+                        if !ran(s, v) {
+                            work.push((p, s, i, v.clone()));
+                        }
+                    }
+                }
+            }
+        }
+        if work.is_empty() || cancel.load(Ordering::SeqCst) {
+            break;
+        }
+        run(&work, &mut results);
     }
-    // A draw is complete when every variant ran (an interrupted run keeps
-    // only complete draws).
-    for (s, plan) in studies.iter_mut().zip(&plans) {
-        let nv = plan.def.variants.len();
-        s.draws.retain(|d| d.runs.len() == nv);
+    let mut studies = Vec::new();
+    for (p, plan) in plans.iter().enumerate() {
+        for (s, st) in plan.studies.iter().enumerate() {
+            let draws = ranges[p]
+                .clone()
+                .map(|i| {
+                    let d = &st.draws[i];
+                    let (rules, invalid) = feas[p][s][i].clone();
+                    DrawRecord {
+                        index: d.index,
+                        seed: d.seed,
+                        values: d.values.clone(),
+                        invalid,
+                        rules,
+                        runs: results.remove(&(p, s, i)).unwrap_or_default(),
+                    }
+                })
+                .collect();
+            studies.push(StudyRecord {
+                paper: plan.defs.paper.clone(),
+                id: st.def.id.clone(),
+                scenario: st.def.scenario.clone(),
+                unknowns: st.unknowns.clone(),
+                rules: rule_texts(st),
+                candidates: plan.candidates,
+                draws,
+            });
+        }
     }
     let shard = shard.map(|(i, n)| format!("{i}/{n}"));
     Ok(Draws { spec: spec.clone(), shard, studies })
@@ -195,7 +601,7 @@ pub fn merge(parts: Vec<Draws>) -> Result<Draws, String> {
     let first = parts.first().ok_or("claims-merge needs at least one shard")?;
     let spec = first.spec.clone();
     let mut count = None;
-    let mut seen = std::collections::BTreeSet::new();
+    let mut seen = BTreeSet::new();
     for p in &parts {
         let label = p.shard.as_deref().ok_or("a part is not a shard (it was run without --shard I/N)")?;
         let (i, n) =
@@ -207,8 +613,8 @@ pub fn merge(parts: Vec<Draws>) -> Result<Draws, String> {
             return Err(format!("shard {i}/{n} is given twice"));
         }
         if p.spec == spec {
-            let want = neuroctl_sim::sweep::shard_range(spec.samples, (i, n));
             for s in &p.studies {
+                let want = neuroctl_sim::sweep::shard_range(s.candidates, (i, n));
                 if !s.draws.iter().map(|d| d.index).eq(want.clone()) {
                     return Err(format!(
                         "shard {i}/{n}, study `{}`, holds {} draws, not exactly the {} of its slice {}..{}: it is incomplete or altered",
@@ -237,7 +643,12 @@ pub fn merge(parts: Vec<Draws>) -> Result<Draws, String> {
                     .into(),
             );
         }
-        if p.studies.len() != studies.len() || p.studies.iter().zip(&studies).any(|(a, b)| a.id != b.id) {
+        if p.studies.len() != studies.len()
+            || p.studies
+                .iter()
+                .zip(&studies)
+                .any(|(a, b)| a.id != b.id || a.unknowns != b.unknowns || a.rules != b.rules)
+        {
             return Err("shards list different studies".into());
         }
         for (i, s) in p.studies.iter().enumerate() {
@@ -252,354 +663,110 @@ pub fn merge(parts: Vec<Draws>) -> Result<Draws, String> {
     Ok(Draws { spec, shard: None, studies })
 }
 
-/// One unknown's effect on a claim.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sensitivity {
-    /// The unknown's id.
-    pub unknown: String,
-    /// Its keys.
-    pub keys: Vec<String>,
-    /// PRCC of the statistic with it (`None`: no spread or too few draws).
-    pub prcc: Option<f64>,
-    /// Significant at |z| > 1.96.
-    pub significant: bool,
-}
-
-/// An unknown that decides a `depends` verdict.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Deciding {
-    /// The unknown's id.
-    pub unknown: String,
-    /// Its first key (the one whose values the ranges are in).
-    pub key: String,
-    /// Its PRCC with the statistic.
-    pub effect: f64,
-    /// For a choice: the values (the ranges are indices into them).
-    pub choices: Option<Vec<String>>,
-    /// Where (in the unknown's values) the claim's verdict holds.
-    pub holds_for: Vec<(f64, f64)>,
-    /// Where it fails.
-    pub fails_for: Vec<(f64, f64)>,
-    /// The bins behind the ranges.
-    pub bins: Vec<stats::Bin>,
-}
-
-/// One evaluated claim.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClaimResult {
-    /// Its definition.
-    pub def: ClaimDef,
-    /// `a` or `b`.
-    pub paper: String,
-    /// The parsed test.
-    pub test: Test,
-    /// Our interval (`None` without draws).
-    pub ours: Option<Interval>,
-    /// The verdict.
-    pub verdict: Verdict,
-    /// The paper's value lies inside our 90 % interval.
-    pub paper_in_interval: Option<bool>,
-    /// Draws whose statistic passes the test, as a fraction.
-    pub pass_fraction: f64,
-    /// The statistic per draw, by draw index.
-    pub values: Vec<f64>,
-    /// Every unknown's effect.
-    pub sensitivity: Vec<Sensitivity>,
-    /// What decides a `depends` verdict (significant unknowns, by |PRCC|, at most 3).
-    pub deciding: Vec<Deciding>,
-}
-
-/// The evaluated ledger.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Ledger {
-    /// The run's spec.
-    pub spec: LedgerSpec,
-    /// The claims, in file order (paper A, then B).
-    pub claims: Vec<ClaimResult>,
-    /// Per paper: its citation reference.
-    pub references: BTreeMap<String, String>,
-    /// The unknowns drawn, per study (`study id` → unknowns).
-    pub unknowns: BTreeMap<String, Vec<Unknown>>,
-    /// Priors not drawn: `(paper, id, keys, "pending"|"fixed", why)`.
-    pub not_drawn: Vec<(String, String, Vec<String>, String, String)>,
-    /// Runs that faulted or drew invalid values, per study.
-    pub failed_runs: BTreeMap<String, (usize, usize)>,
-}
-
-/// The value of a reference in a draw; an absent error observable is +∞.
-fn obs(d: &DrawRecord, r: &str) -> f64 {
-    let (v, m) = r.split_once(':').expect("checked VARIANT:OBSERVABLE");
-    d.runs.get(v).and_then(|run| run.observables.get(m).copied().flatten()).unwrap_or(f64::INFINITY)
-}
-
-/// ln of a product of positive observables over another, with the ∞ rules:
-/// +∞ when only the numerator has an infinity (or a zero below), −∞ for the
-/// reverse, 0 (a ratio of 1) when both do.
-fn log_ratio(num: &[f64], den: &[f64]) -> f64 {
-    let (mut up, mut down, mut sum) = (false, false, 0.0);
-    for &x in num {
-        if x == f64::INFINITY {
-            up = true;
-        } else if x <= 0.0 {
-            down = true;
-        } else {
-            sum += x.ln();
+/// Checks draws (merged or not) against their plan, as `--resume` checks a
+/// sweep's samples: every candidate's values, seed and feasibility are the
+/// plan's; every run the selection asks for is there and no other; every
+/// run ran with its draw's seed and values and its record has its digest.
+pub fn verify(defs: &Definitions, draws: &Draws) -> Result<(), String> {
+    let spec = &draws.spec;
+    let plans = plan_all(defs, spec)?;
+    let mut it = draws.studies.iter();
+    for plan in &plans {
+        let recs: Vec<&StudyRecord> = it.by_ref().take(plan.studies.len()).collect();
+        if recs.len() != plan.studies.len() || recs.iter().zip(&plan.studies).any(|(r, s)| r.id != s.def.id) {
+            return Err(format!("paper {}: the studies are not the plan's", plan.defs.paper));
         }
-    }
-    for &x in den {
-        if x == f64::INFINITY {
-            down = true;
-        } else if x <= 0.0 {
-            up = true;
-        } else {
-            sum -= x.ln();
-        }
-    }
-    match (up, down) {
-        (true, true) => 0.0,
-        (true, false) => f64::INFINITY,
-        (false, true) => f64::NEG_INFINITY,
-        _ => sum,
-    }
-}
-
-/// The statistic of claim `c` in draw `d`.
-pub fn statistic(c: &ClaimDef, d: &DrawRecord) -> f64 {
-    let vals = |refs: &[String]| refs.iter().map(|r| obs(d, r)).collect::<Vec<f64>>();
-    match c.statistic {
-        Kind::Ratio => log_ratio(&vals(&c.num), &vals(&c.den)).exp(),
-        Kind::Holds => {
-            if c.refs.iter().all(|r| obs(d, r).is_finite()) {
-                1.0
-            } else {
-                0.0
+        let feas = feasibility(plan);
+        for (s, (r, st)) in recs.iter().zip(&plan.studies).enumerate() {
+            if r.candidates != plan.candidates || r.draws.len() != plan.candidates || r.unknowns != st.unknowns {
+                return Err(format!("study `{}`: not the plan's {} candidates", r.id, plan.candidates));
+            }
+            for (d, pd) in r.draws.iter().zip(&st.draws) {
+                let (rules, invalid) = &feas[s][pd.index];
+                if d.index != pd.index || d.seed != pd.seed || d.values != pd.values {
+                    return Err(format!(
+                        "study `{}`, draw {}: its values or seed differ from the plan's",
+                        r.id, d.index
+                    ));
+                }
+                if &d.rules != rules || d.invalid.is_some() != invalid.is_some() {
+                    return Err(format!("study `{}`, draw {}: its feasibility differs from the plan's", r.id, d.index));
+                }
             }
         }
-        Kind::WorstFactor => {
-            c.num.iter().zip(&c.den).map(|(a, b)| log_ratio(&[obs(d, a)], &[obs(d, b)]).abs().exp()).fold(1.0, f64::max)
-        }
-        Kind::GeomeanRatio => {
-            let logs: Vec<f64> = c.num.iter().zip(&c.den).map(|(a, b)| log_ratio(&[obs(d, a)], &[obs(d, b)])).collect();
-            let up = logs.contains(&f64::INFINITY);
-            let down = logs.contains(&f64::NEG_INFINITY);
-            if up && down {
-                1.0
-            } else {
-                (logs.iter().sum::<f64>() / logs.len() as f64).exp()
+        let ok = recs.iter().map(|r| r.draws.iter().map(DrawRecord::feasible).collect()).collect();
+        let sel = Selection::new(plan, ok, spec.samples);
+        for i in 0..plan.candidates {
+            let obs = |s: usize, r: &str| observable(&recs[s].draws[i], r);
+            let ran = |s: usize, v: &str| recs[s].draws[i].runs.contains_key(v);
+            let (wants, _) = sel.expected(plan, i, &obs, &ran);
+            for (s, (r, st)) in recs.iter().zip(&plan.studies).enumerate() {
+                let d = &r.draws[i];
+                let want = &wants[s];
+                let have: BTreeSet<String> = d.runs.keys().cloned().collect();
+                if &have != want {
+                    return Err(format!(
+                        "study `{}`, draw {i}: runs {:?}, the plan asks for {:?}",
+                        r.id,
+                        have.iter().collect::<Vec<_>>(),
+                        want.iter().collect::<Vec<_>>()
+                    ));
+                }
+                for (v, run) in &d.runs {
+                    if run.digest != run_digest(&r.id, i, v, run) {
+                        return Err(format!("study `{}`, draw {i}, {v}: the record was edited after its run", r.id));
+                    }
+                    if run.status == "invalid" {
+                        continue;
+                    }
+                    if run.seed != Some(d.seed) {
+                        return Err(format!("study `{}`, draw {i}, {v}: ran with another seed", r.id));
+                    }
+                    let variant = st.def.variants.iter().find(|x| x.id == *v).expect("a planned variant");
+                    for (u, unk) in st.unknowns.iter().enumerate() {
+                        let applies = st.applies(u, v) && !unk.keys.iter().any(|k| super::plan::owns(variant, k));
+                        if applies && run.values.get(u).copied().flatten() != Some(d.values[u]) {
+                            return Err(format!(
+                                "study `{}`, draw {i}, {v}: ran with {} = {:?}, the draw's is {}",
+                                r.id,
+                                unk.id,
+                                run.values.get(u).copied().flatten(),
+                                d.values[u]
+                            ));
+                        }
+                    }
+                }
             }
         }
-        Kind::Max => c.refs.iter().map(|r| obs(d, r)).fold(f64::NEG_INFINITY, f64::max),
     }
+    Ok(())
 }
 
-/// The most unknowns listed as deciding a claim.
-pub const MAX_DECIDING: usize = 3;
-
-/// Evaluates every claim of the selected papers on `draws`.
-pub fn evaluate(defs: &Definitions, draws: &Draws) -> Result<Ledger, String> {
-    let mut claims = Vec::new();
-    let mut references = BTreeMap::new();
-    let mut unknowns = BTreeMap::new();
-    let mut not_drawn = Vec::new();
-    let mut failed_runs = BTreeMap::new();
-    for s in &draws.studies {
-        let total = s.draws.iter().map(|d| d.runs.len()).sum::<usize>();
-        let bad = s.draws.iter().flat_map(|d| d.runs.values()).filter(|r| r.status != "ok").count();
-        failed_runs.insert(format!("{}/{}", s.paper, s.id), (bad, total));
-        unknowns.insert(format!("{}/{}", s.paper, s.id), s.unknowns.clone());
-    }
-    for p in defs.select(&draws.spec.paper) {
-        references.insert(p.paper.clone(), p.claims.citation.reference.clone());
-        for q in p.priors.priors.iter().chain(p.claims.studies.iter().flat_map(|s| &s.priors)) {
-            let why = match (&q.pending, &q.fixed) {
-                (Some(w), _) => Some(("pending", w)),
-                (_, Some(w)) => Some(("fixed", w)),
-                _ => None,
+/// Re-runs the first run of `draws` (in study order) and compares it with
+/// its record bit for bit: a forged record that kept its digest is caught
+/// when it is this one. Returns the run checked (`study/index/variant`).
+pub fn rerun_first(defs: &Definitions, draws: &Draws) -> Result<Option<String>, String> {
+    let plans = plan_all(defs, &draws.spec)?;
+    for plan in &plans {
+        for st in &plan.studies {
+            let Some(r) = draws.studies.iter().find(|r| r.paper == plan.defs.paper && r.id == st.def.id) else {
+                continue;
             };
-            if let Some((kind, w)) = why {
-                not_drawn.push((p.paper.clone(), q.id.clone(), q.keys.clone(), kind.to_string(), w.clone()));
+            for d in &r.draws {
+                if let Some((v, run)) = d.runs.iter().next() {
+                    let again = run_one(st, d.index, v);
+                    if &again != run {
+                        return Err(format!(
+                            "study `{}`, draw {}, {v}: re-running it gives other observables than its record",
+                            r.id, d.index
+                        ));
+                    }
+                    return Ok(Some(format!("{}/{}/{}", r.id, d.index, v)));
+                }
             }
         }
-        for c in &p.claims.claims {
-            let study = draws
-                .studies
-                .iter()
-                .find(|s| s.paper == p.paper && s.id == c.study)
-                .ok_or_else(|| format!("claim {}: no draws of study `{}`", c.id, c.study))?;
-            claims.push(evaluate_claim(&p.paper, c, study)?);
-        }
     }
-    Ok(Ledger { spec: draws.spec.clone(), claims, references, unknowns, not_drawn, failed_runs })
-}
-
-fn evaluate_claim(paper: &str, c: &ClaimDef, s: &StudyRecord) -> Result<ClaimResult, String> {
-    let test = c.parsed_test()?;
-    let values: Vec<f64> = s.draws.iter().map(|d| statistic(c, d)).collect();
-    let ours = stats::interval(&values);
-    let verdict = ours.map(|i| test.verdict(i.p05, i.p95)).unwrap_or(Verdict::Depends);
-    let defined: Vec<usize> = (0..values.len()).filter(|&i| !values[i].is_nan()).collect();
-    let n = defined.len();
-    let pass_fraction =
-        if n == 0 { 0.0 } else { defined.iter().filter(|&&i| test.passes(values[i])).count() as f64 / n as f64 };
-    let y: Vec<f64> = defined.iter().map(|&i| values[i]).collect();
-    let cols: Vec<Vec<f64>> =
-        (0..s.unknowns.len()).map(|u| defined.iter().map(|&i| s.draws[i].values[u]).collect()).collect();
-    let r = stats::prcc(&cols, &y);
-    let k = s.unknowns.len().saturating_sub(1);
-    let sensitivity: Vec<Sensitivity> = s
-        .unknowns
-        .iter()
-        .zip(&r)
-        .map(|(u, r)| Sensitivity {
-            unknown: u.id.clone(),
-            keys: u.keys.clone(),
-            prcc: *r,
-            significant: r.is_some_and(|r| stats::significant(r, n, k)),
-        })
-        .collect();
-    let mut deciding = Vec::new();
-    if verdict == Verdict::Depends {
-        let mut order: Vec<usize> = (0..sensitivity.len()).filter(|&j| sensitivity[j].significant).collect();
-        order.sort_by(|&a, &b| {
-            let (x, y) = (sensitivity[a].prcc.unwrap_or(0.0).abs(), sensitivity[b].prcc.unwrap_or(0.0).abs());
-            y.total_cmp(&x).then(a.cmp(&b))
-        });
-        for j in order.into_iter().take(MAX_DECIDING) {
-            let b = stats::bins(&cols[j], &y, &test);
-            deciding.push(Deciding {
-                unknown: s.unknowns[j].id.clone(),
-                key: s.unknowns[j].keys[0].clone(),
-                effect: sensitivity[j].prcc.unwrap_or(0.0),
-                choices: s.unknowns[j].choices.clone(),
-                holds_for: stats::ranges(&b, Verdict::Holds),
-                fails_for: stats::ranges(&b, Verdict::Fails),
-                bins: b,
-            });
-        }
-    }
-    let paper_in_interval = match (c.paper_value, ours) {
-        (Some(v), Some(i)) => Some(i.p05 <= v && v <= i.p95),
-        _ => None,
-    };
-    Ok(ClaimResult {
-        def: c.clone(),
-        paper: paper.into(),
-        test,
-        ours,
-        verdict,
-        paper_in_interval,
-        pass_fraction,
-        values,
-        sensitivity,
-        deciding,
-    })
-}
-
-/// A number for JSON: finite as is, ±∞ as the strings "inf" / "-inf",
-/// NaN as null.
-pub fn num(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else if x.is_nan() {
-        Value::Null
-    } else if x > 0.0 {
-        json!("inf")
-    } else {
-        json!("-inf")
-    }
-}
-
-/// The verdict rule, as written into `claims.json`.
-pub const VERDICT_RULE: &str = "Over the draws, the statistic's 90 % interval [p05, p95] (linear interpolation between order statistics). holds: the interval lies on the paper's side of the claim's threshold (> t: p05 > t; < t: p95 < t; a band: inside it). fails: it lies on the other side, the threshold included (> t: p95 ≤ t; < t: p05 ≥ t; a band: outside it). depends: otherwise.";
-
-/// The sensitivity measure, as written into `claims.json`.
-pub const SENSITIVITY_MEASURE: &str = "PRCC: the partial rank correlation coefficient of the statistic with each unknown over the draws (average ranks; each rank vector residualized by least squares on the other unknowns' ranks, then Pearson-correlated). Significant when |atanh(PRCC)|·sqrt(n − k − 3) > 1.96. For a 'depends' verdict, 'deciding' lists the significant unknowns by |PRCC| (at most 3), with the ranges of the unknown (draws binned by its quantiles, at least 8 draws per bin, at most 5 bins; one bin per value for a choice) where the bin's interval holds or fails.";
-
-impl Ledger {
-    /// `claims.json` (no wall time, no command line: the same draws give the
-    /// same bytes, sharded or not).
-    pub fn to_json(&self) -> Value {
-        let claims: Vec<Value> = self
-            .claims
-            .iter()
-            .map(|c| {
-                let ours = match c.ours {
-                    Some(i) => json!({"median": num(i.median), "p05": num(i.p05), "p95": num(i.p95), "n": i.n}),
-                    None => json!({"median": null, "p05": null, "p95": null, "n": 0}),
-                };
-                let deciding: Vec<Value> = c
-                    .deciding
-                    .iter()
-                    .map(|d| {
-                        let rng = |v: &[(f64, f64)]| v.iter().map(|(a, b)| json!([num(*a), num(*b)])).collect::<Vec<_>>();
-                        json!({
-                            "key": d.key,
-                            "unknown": d.unknown,
-                            "effect": num(d.effect),
-                            "measure": "PRCC",
-                            "choices": d.choices,
-                            "holds_for": rng(&d.holds_for),
-                            "fails_for": rng(&d.fails_for),
-                            "bins": d.bins.iter().map(|b| json!({
-                                "lo": num(b.lo), "hi": num(b.hi), "n": b.interval.n,
-                                "median": num(b.interval.median), "p05": num(b.interval.p05), "p95": num(b.interval.p95),
-                                "verdict": b.verdict.as_str(),
-                            })).collect::<Vec<_>>(),
-                        })
-                    })
-                    .collect();
-                json!({
-                    "id": c.def.id,
-                    "paper": c.paper,
-                    "text": c.def.text,
-                    "source": c.def.source,
-                    "study": c.def.study,
-                    "statistic": c.def.describe,
-                    "kind": c.def.statistic,
-                    "num": c.def.num,
-                    "den": c.def.den,
-                    "refs": c.def.refs,
-                    "paper_value": c.def.paper_value.map(num),
-                    "test": {"rule": c.test.describe(), "meaning": c.def.test.meaning},
-                    "ours": ours,
-                    "pass_fraction": num(c.pass_fraction),
-                    "paper_in_interval": c.paper_in_interval,
-                    "verdict": c.verdict.as_str(),
-                    "deciding": deciding,
-                    "sensitivity": c.sensitivity.iter().map(|s| json!({
-                        "unknown": s.unknown, "keys": s.keys, "prcc": s.prcc.map(num), "significant": s.significant,
-                    })).collect::<Vec<_>>(),
-                    "values": c.values.iter().map(|v| num(*v)).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        json!({
-            "claims": claims,
-            "generator": "neuroctl claims",
-            "version": self.spec.version,
-            "paper": self.spec.paper,
-            "samples": self.spec.samples,
-            "seed": self.spec.seed,
-            "quick": self.spec.quick,
-            "only": self.spec.only,
-            "definitions": self.spec.definitions,
-            "references": self.references,
-            "verdict_rule": VERDICT_RULE,
-            "sensitivity_measure": SENSITIVITY_MEASURE,
-            "unknowns": self.unknowns,
-            "not_drawn": self.not_drawn.iter().map(|(p, id, keys, kind, why)| json!({
-                "paper": p, "id": id, "keys": keys, "status": kind, "why": why,
-            })).collect::<Vec<_>>(),
-            "failed_runs": self.failed_runs.iter().map(|(k, (b, t))| (k.clone(), json!({"not_ok": b, "runs": t}))).collect::<serde_json::Map<_, _>>(),
-        })
-    }
-
-    /// The `claims.json` text.
-    pub fn to_json_string(&self) -> String {
-        let mut s = serde_json::to_string_pretty(&self.to_json()).expect("a JSON value serializes");
-        s.push('\n');
-        s
-    }
+    Ok(None)
 }
 
 /// The spec of a ledger run of this build (`only`: set it after `restrict`).
@@ -612,88 +779,5 @@ pub fn spec(defs: &Definitions, paper: &str, samples: usize, seed: u64, quick: b
         quick,
         definitions: defs.digests.clone(),
         version: env!("CARGO_PKG_VERSION").into(),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `(variant, [(observable, value)])`.
-    type Runs<'a> = [(&'a str, &'a [(&'a str, Option<f64>)])];
-
-    fn draw(runs: &Runs) -> DrawRecord {
-        DrawRecord {
-            index: 0,
-            seed: 1,
-            values: vec![],
-            runs: runs
-                .iter()
-                .map(|(v, obs)| {
-                    (
-                        v.to_string(),
-                        RunRecord {
-                            status: "ok".into(),
-                            reason: None,
-                            observables: obs.iter().map(|(k, x)| (k.to_string(), *x)).collect(),
-                        },
-                    )
-                })
-                .collect(),
-        }
-    }
-
-    fn claim(kind: Kind, num: &[&str], den: &[&str], refs: &[&str]) -> ClaimDef {
-        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
-        ClaimDef {
-            id: "T".into(),
-            text: String::new(),
-            source: String::new(),
-            study: "s".into(),
-            statistic: kind,
-            num: s(num),
-            den: s(den),
-            refs: s(refs),
-            describe: String::new(),
-            paper_value: None,
-            test: super::super::defs::TestDef {
-                op: ">".into(),
-                value: Some(1.0),
-                lo: None,
-                hi: None,
-                meaning: String::new(),
-            },
-        }
-    }
-
-    #[test]
-    fn statistics_follow_the_infinity_rules() {
-        let d = draw(&[
-            ("a", &[("e@1", Some(4.0)), ("e@2", None), ("e@3", Some(1.0))]),
-            ("b", &[("e@1", Some(2.0)), ("e@2", None), ("e@3", None)]),
-        ]);
-        let r = |n: &[&str], dd: &[&str]| statistic(&claim(Kind::Ratio, n, dd, &[]), &d);
-        assert!((r(&["a:e@1"], &["b:e@1"]) - 2.0).abs() < 1e-12);
-        // A lost level is +∞: the other controller is infinitely better …
-        assert_eq!(r(&["b:e@3"], &["a:e@3"]), f64::INFINITY);
-        assert_eq!(r(&["a:e@3"], &["b:e@3"]), 0.0);
-        // … both lost: neither is better.
-        assert_eq!(r(&["a:e@2"], &["b:e@2"]), 1.0);
-        // A missing variant or observable counts as lost.
-        assert_eq!(r(&["zz:e@1"], &["a:e@1"]), f64::INFINITY);
-        let holds = claim(Kind::Holds, &[], &[], &["a:e@1", "a:e@3"]);
-        assert_eq!(statistic(&holds, &d), 1.0);
-        let lost = claim(Kind::Holds, &[], &[], &["a:e@1", "a:e@2"]);
-        assert_eq!(statistic(&lost, &d), 0.0);
-        let wf = claim(Kind::WorstFactor, &["a:e@1", "a:e@3"], &["b:e@1", "a:e@3"], &[]);
-        assert!((statistic(&wf, &d) - 2.0).abs() < 1e-12);
-        let inv = claim(Kind::WorstFactor, &["b:e@1"], &["a:e@1"], &[]);
-        assert!((statistic(&inv, &d) - 2.0).abs() < 1e-12);
-        let gm = claim(Kind::GeomeanRatio, &["a:e@1", "b:e@1"], &["b:e@1", "b:e@1"], &[]);
-        assert!((statistic(&gm, &d) - 2f64.sqrt()).abs() < 1e-12);
-        let mx = claim(Kind::Max, &[], &[], &["a:e@1", "a:e@3"]);
-        assert_eq!(statistic(&mx, &d), 4.0);
-        assert_eq!(num(f64::INFINITY), json!("inf"));
-        assert_eq!(num(f64::NAN), Value::Null);
     }
 }

@@ -10,66 +10,64 @@
 //! and the controller variants run on it; a *claim* names a study, a
 //! statistic over the variants' observables, the paper's value and a test.
 //!
-//! **Paired Monte Carlo** ([`plan`]). Draw i of a study takes every prior
-//! once — one generator per (study seed, i), the same [`neuroctl_sim::sweep::plan`]
-//! as `neuroctl sweep` — and one `sim.seed` ([`neuroctl_sim::sweep::sample_seed`]);
-//! every variant of the study runs with those same values and that same
-//! seed, so a ratio between two controllers is a paired comparison. A prior
-//! may be limited to some variants (the disturbance of a robustness claim),
-//! and a variant may override keys after the priors (`set`) or multiply a
-//! key by a factor (`scale`).
+//! **Paired Monte Carlo on shared rigs** ([`plan`]). Draw i of a paper is
+//! one rig: every prior of the paper is drawn from a stream of its own
+//! (seeded by the ledger seed, the paper and the prior's id) at index i,
+//! so every study of the paper sees the same rig in draw i, and one
+//! `sim.seed` ([`neuroctl_sim::sweep::sample_seed`]); every variant of a
+//! study runs with those same values and that same seed, so a ratio
+//! between two controllers is a paired comparison. A prior may be limited
+//! to some variants (the disturbance of a robustness claim), and a variant
+//! may override keys after the priors (`set`) or multiply a key by a
+//! factor (`scale`).
 //!
-//! **Statistics** (per draw, [`ledger`]): `ratio` (the product of the `num`
-//! observables over that of `den`), `holds` (1 when every reference is
-//! defined, i.e. every level held, else 0), `worst_factor` (the largest
-//! max(r, 1/r) over pairs), `geomean_ratio` (the geometric mean of the pair
-//! ratios) and `max`. An error observable that is missing (a lost level, a
-//! fault) is +∞; a ratio of two infinities is 1 (both lose: neither is
-//! better).
+//! **Feasible rigs only** ([`ledger`]). Each system declares feasibility
+//! rules ([`neuroctl_sim::system::SystemScenario::feasibility`]); a
+//! candidate whose rig breaks one is never simulated, and the prior ledger
+//! of a study is its first N feasible candidates (rejection, the
+//! infeasible ones counted by rule).
 //!
-//! **The verdict rule** ([`stats::Test::verdict`]), written once: over the
-//! draws, the statistic's 90 % interval [p05, p95] (linear interpolation
-//! between order statistics). The claim **holds** when the whole interval
-//! lies on the paper's side of the claim's threshold (for `> t`: p05 > t;
-//! for `< t`: p95 < t; for a band [lo, hi]: lo ≤ p05 and p95 ≤ hi),
-//! **fails** when it lies on the other side (for `> t`: p95 ≤ t; for `< t`:
-//! p05 ≥ t; for a band: the interval misses the band), and **depends**
-//! otherwise.
+//! **Calibration** ([`abc`]). A paper's `[calibration]` names what it
+//! reports for its *baseline*; rejection ABC accepts the candidates whose
+//! baseline runs land within the documented band of every target, and the
+//! claims are judged again on the accepted candidates: "given a rig on
+//! which the paper's baseline behaves as printed, does the paper's
+//! controller do what the paper says?".
 //!
-//! **What decides it** ([`stats::prcc`]): the partial rank correlation
-//! coefficient (PRCC) of the statistic with each unknown over the draws —
-//! ranks of every unknown and of the statistic, each residualized by least
-//! squares on the ranks of the other unknowns, then correlated. It measures
-//! a monotone effect with the other unknowns held fixed, in [−1, 1]. An
-//! effect counts as significant when Fisher's z of it exceeds 1.96
-//! (|atanh r| · sqrt(n − k − 3), k the other unknowns). For a `depends`
-//! verdict, `deciding` lists the significant unknowns by |PRCC| with the
-//! ranges of each over which the verdict holds or fails: the draws binned by
-//! that unknown's quantiles, the rule applied to each bin's interval.
+//! **Statistics and verdicts** ([`evaluate`]): per draw a `ratio`, `holds`,
+//! `worst_factor`, `geomean_ratio`, `max` or `value`; a draw in which both
+//! sides lost or faulted is excluded and counted, never a tie. Over the
+//! draws the 90 % interval decides `holds`, `fails`, `no-difference` (inside
+//! the claim's equivalence band), `untestable` or `depends` (a named
+//! unknown decides it, [`stats::prcc`]), and the paper's value against the
+//! interval gives the `effect` (consistent, smaller, larger).
 //!
-//! **Sharding** ([`ledger::run_draws`], [`ledger::merge`]): `--shard I/N`
-//! runs the I-th contiguous slice ([`neuroctl_sim::sweep::shard_range`]) of every
-//! study's draws and writes `draws.json`; `claims-merge` joins the shards'
-//! draws and evaluates the same ledger, byte for byte.
+//! **Sharding** ([`ledger::run_draws`], [`ledger::merge`],
+//! [`ledger::verify`]): `--shard I/N` runs the I-th contiguous slice of
+//! every paper's candidates and writes `draws.json`; `claims-merge` joins
+//! the shards, checks them against their plan and evaluates the same
+//! ledger, byte for byte.
 
 #![deny(missing_docs)]
 
+pub mod abc;
 pub mod defs;
+pub mod evaluate;
 pub mod ledger;
 pub mod observe;
 pub mod plan;
 pub mod stats;
 
 pub use defs::{Definitions, DefsError};
-pub use ledger::{evaluate, merge, run_draws, Draws, Ledger, LedgerSpec};
-pub use stats::{Test, Verdict};
+pub use evaluate::{evaluate, Ledger};
+pub use ledger::{merge, run_draws, verify, Draws, LedgerSpec};
+pub use stats::{Effect, Test, Verdict};
 
-/// The default number of draws of `neuroctl claims` and of `reproduce`
-/// (sized so that the whole ledger of both papers runs in under a minute on
-/// the project's 2-core machine; measured in docs/performance.md).
+/// The default number of feasible draws per study of `neuroctl claims` and
+/// of `reproduce` (the calibrations' pools multiply it; docs/ledger.md#cost).
 pub const DEFAULT_SAMPLES: usize = 64;
 
-/// Draws per study with `--quick` (smoke tests).
+/// Draws per study with `--quick` (a smoke test: every line and claims.json say so).
 pub const QUICK_SAMPLES: usize = 4;
 
 /// The default ledger seed.

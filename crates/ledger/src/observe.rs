@@ -11,6 +11,10 @@
 //! gain_drift@Nmm                    max over X ∈ {p, i, d} of (max K_X − min K_X) / |K_X(0)| over
 //!                                   level N's steady-state window (the last
 //!                                   `metrics.settle_window_s` of its hold); absent when it failed
+//! hold_rms_first_um@Nmm,            sqrt(mean (r − Y)²) of the true gap Y over the first
+//! hold_rms_last_um@Nmm              HOLD_WINDOW_S = 10 s of level N's hold after `metrics.settle_s`,
+//!                                   and over its last 10 s: samples with a ≤ t_k < b; only for holds
+//!                                   of at least settle + 2 · 10 s (a long hold); absent when it failed
 //! ```
 //!
 //! Like the rest of the shared modules this reads a system only through the
@@ -33,8 +37,72 @@ pub fn observe(s: &Scenario, trace: &Trace, metrics: &serde_json::Value) -> BTre
     }
     if table.get("reference").and_then(|r| r.get("positioning")).is_some() {
         gain_drift(&table, trace, metrics, &mut out);
+        hold_windows(&table, trace, metrics, &mut out);
     }
     out
+}
+
+/// The windows of a long hold (module docs) are this long (s).
+pub const HOLD_WINDOW_S: f64 = 10.0;
+
+/// The levels of a positioning table and the staircase's timing:
+/// `(levels, t0, ramp, hold)`.
+fn staircase(table: &toml::Table) -> Option<(Vec<f64>, f64, f64, f64)> {
+    let num = |k: &str| get_number(table, k);
+    let levels: Vec<f64> = table
+        .get("reference")?
+        .get("positioning")?
+        .get("levels_mm")?
+        .as_array()
+        .map(|a| a.iter().filter_map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).collect())?;
+    Some((
+        levels,
+        num("reference.positioning.initial_hold_s")?,
+        num("reference.positioning.ramp_s")?,
+        num("reference.positioning.hold_s")?,
+    ))
+}
+
+/// True when `metrics` reports level `level` held.
+fn level_held(metrics: &serde_json::Value, level: f64) -> bool {
+    metrics
+        .get("levels")
+        .and_then(|l| l.as_array())
+        .is_some_and(|ls| ls.iter().any(|l| l["gap_mm"].as_f64() == Some(level) && l["status"].as_str() == Some("ok")))
+}
+
+fn hold_windows(
+    table: &toml::Table,
+    trace: &Trace,
+    metrics: &serde_json::Value,
+    out: &mut BTreeMap<String, Option<f64>>,
+) {
+    let (Some((levels, t0, ramp, hold)), Some(settle)) = (staircase(table), get_number(table, "metrics.settle_s"))
+    else {
+        return;
+    };
+    if hold < settle + 2.0 * HOLD_WINDOW_S {
+        return;
+    }
+    let (t, r, y) = (trace.time(), trace.get("ref_gap"), trace.get("gap"));
+    let rms = |a: f64, b: f64| -> Option<f64> {
+        let (r, y) = (r?, y?);
+        let idx: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= a && t[k] < b).collect();
+        if idx.is_empty() {
+            return None;
+        }
+        let ms = idx.iter().map(|&k| (r[k] - y[k]).powi(2)).sum::<f64>() / idx.len() as f64;
+        Some(1e3 * ms.sqrt())
+    };
+    for (i, level) in levels.iter().enumerate() {
+        let start = t0 + i as f64 * (ramp + hold) + ramp;
+        let end = start + hold;
+        let held = level_held(metrics, *level) && trace.status == Status::Ok;
+        let first = held.then(|| rms(start + settle, start + settle + HOLD_WINDOW_S)).flatten();
+        let last = held.then(|| rms(end - HOLD_WINDOW_S, end)).flatten();
+        out.insert(format!("hold_rms_first_um@{level}mm"), first);
+        out.insert(format!("hold_rms_last_um@{level}mm"), last);
+    }
 }
 
 /// Eqs. (70)–(71) over samples `lo..hi` of the trace.

@@ -6,7 +6,7 @@
 //! interval:  [p05, p95] of the statistic over the draws (type-7 quantiles)
 //! verdict:   holds   the interval lies on the paper's side of the threshold
 //!            fails   it lies on the other side (the threshold included)
-//!            depends otherwise
+//!            depends otherwise (the ledger refines this rule: ledger.rs)
 //! PRCC_j:    corr( R(y) − R̂(y | R(x_¬j)),  R(x_j) − R̂(x_j | R(x_¬j)) )
 //! ```
 //!
@@ -31,25 +31,74 @@ pub enum Test {
     Between(f64, f64),
 }
 
-/// The verdict of a claim.
+/// The verdict of a claim (docs/ledger.md#verdicts).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Verdict {
     /// The interval lies on the paper's side.
     Holds,
     /// The interval lies on the other side.
     Fails,
-    /// The interval straddles the threshold.
+    /// The interval lies inside the claim's equivalence band.
+    NoDifference,
+    /// Nothing to judge: both sides lost or faulted in more than half of
+    /// the feasible draws, no draw, or an interval that straddles the
+    /// threshold with no unknown that decides it.
+    Untestable,
+    /// The interval straddles the threshold and a named unknown decides it
+    /// (ranges where the claim holds and where it fails).
     Depends,
 }
 
 impl Verdict {
-    /// `holds`, `fails`, `depends`.
+    /// `holds`, `fails`, `no-difference`, `untestable`, `depends`.
     pub fn as_str(self) -> &'static str {
         match self {
             Verdict::Holds => "holds",
             Verdict::Fails => "fails",
+            Verdict::NoDifference => "no-difference",
+            Verdict::Untestable => "untestable",
             Verdict::Depends => "depends",
+        }
+    }
+
+    /// Every verdict, in this order.
+    pub const ALL: [Verdict; 5] =
+        [Verdict::Holds, Verdict::Fails, Verdict::NoDifference, Verdict::Untestable, Verdict::Depends];
+}
+
+/// How the paper's value compares with our interval.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Effect {
+    /// The paper's value lies inside our 90 % interval.
+    Consistent,
+    /// Our interval lies below the paper's value.
+    Smaller,
+    /// Our interval lies above the paper's value.
+    Larger,
+    /// No paper value, or nothing judged.
+    None,
+}
+
+impl Effect {
+    /// `consistent`, `smaller`, `larger`, `none`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Effect::Consistent => "consistent",
+            Effect::Smaller => "smaller",
+            Effect::Larger => "larger",
+            Effect::None => "none",
+        }
+    }
+
+    /// The effect of paper value `paper` against the interval [p05, p95].
+    pub fn of(paper: Option<f64>, p05: f64, p95: f64) -> Self {
+        match paper {
+            Some(v) if v < p05 => Effect::Larger,
+            Some(v) if v > p95 => Effect::Smaller,
+            Some(v) if v.is_finite() => Effect::Consistent,
+            _ => Effect::None,
         }
     }
 }
@@ -459,8 +508,16 @@ mod tests {
 
     #[test]
     fn verdicts_and_tests_read_as_their_names() {
-        let names = [Verdict::Holds, Verdict::Fails, Verdict::Depends].map(Verdict::as_str);
-        assert_eq!(names, ["holds", "fails", "depends"]);
+        let names = Verdict::ALL.map(Verdict::as_str);
+        assert_eq!(names, ["holds", "fails", "no-difference", "untestable", "depends"]);
+        for v in Verdict::ALL {
+            assert_eq!(serde_json::to_value(v).unwrap(), serde_json::json!(v.as_str()));
+        }
+        assert_eq!(Effect::of(Some(2.0), 1.5, 2.5), Effect::Consistent);
+        assert_eq!(Effect::of(Some(4.0), 1.5, 2.5), Effect::Smaller);
+        assert_eq!(Effect::of(Some(1.0), 1.5, 2.5), Effect::Larger);
+        assert_eq!(Effect::of(None, 1.5, 2.5), Effect::None);
+        assert_eq!(Effect::of(Some(1.5), 1.5, f64::INFINITY), Effect::Consistent);
         assert_eq!(Test::Greater(1.0).describe(), "> 1");
         assert_eq!(Test::Less(0.05).describe(), "< 0.05");
         assert_eq!(Test::Between(0.5, 2.0).describe(), "in [0.5, 2]");

@@ -6,6 +6,7 @@ use std::sync::atomic::AtomicBool;
 use super::defs::{Definitions, FILES};
 use super::ledger::{self, Draws};
 use super::plan::plan_study;
+use super::Verdict;
 
 /// At least this many claims in all (the issue's floor).
 const MIN_CLAIMS: usize = 12;
@@ -120,7 +121,32 @@ fn both_controllers_of_a_draw_get_the_same_parameters_and_seed() {
     }
 }
 
-/// A small ledger (one cheap study, two controllers) for the machinery tests.
+/// Draw i of a paper is one rig: every study of the paper draws the
+/// paper's priors to the same values in draw i, with the same seed (a
+/// study's own priors and the scenario-limited ones aside).
+#[test]
+fn every_study_of_a_paper_sees_the_same_rig_in_a_draw() {
+    let d = Definitions::builtin().unwrap();
+    for p in &d.papers {
+        let plans: Vec<_> = p.claims.studies.iter().map(|s| plan_study(p, s, 4, 11, false).unwrap()).collect();
+        let (first, rest) = plans.split_first().unwrap();
+        for other in rest {
+            for (i, (a, b)) in first.draws.iter().zip(&other.draws).enumerate() {
+                assert_eq!(a.seed, b.seed, "paper {} draw {i}", p.paper);
+                for (u, unk) in first.unknowns.iter().enumerate().filter(|(_, u)| u.scope == "paper") {
+                    if let Some(v) = other.unknowns.iter().position(|x| x.id == unk.id) {
+                        assert_eq!(a.values[u], b.values[v], "paper {} draw {i} prior {}", p.paper, unk.id);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A small ledger with known verdicts for the machinery tests: one cheap
+/// study (the 1 Hz sine, shortened), the fixed PID three times — as is, as
+/// itself again, and with four times the drawn sensor noise — and a
+/// calibration on the PID's error.
 fn small_defs() -> Definitions {
     let claims = r#"
 [citation]
@@ -129,28 +155,59 @@ reference = "a test paper whose reference is long enough to count as a full one"
 docs = "docs/references.md#paper-b"
 priors = "priors-b.toml"
 
+[calibration]
+id = "test"
+text = "the PID's error on the sine"
+source = "test"
+pool = 2
+band = 2.0
+band_source = "test"
+tolerance = 1.0
+min_accepted = 1
+  [[calibration.target]]
+  ref = "sine/pid:ss_max_sq_err_mm2"
+  value = 0.002
+
 [[study]]
 id = "sine"
-scenario = "maglev-sine-10hz"
+scenario = "maglev-sine-1hz"
 quick_set = { "sim.duration_s" = 2.5, "metrics.settle_s" = 0.5 }
-  [[study.variant]]
-  id = "rbf-pid"
-  controller = "rbf-pid"
   [[study.variant]]
   id = "pid"
   controller = "pid"
+  [[study.variant]]
+  id = "pid-again"
+  controller = "pid"
+  [[study.variant]]
+  id = "pid-noisy"
+  controller = "pid"
+  scale = { "sensor.noise_v_rms" = 4.0 }
 
 [[claim]]
 id = "T1"
-text = "test"
+text = "the same controller twice"
 source = "test"
 study = "sine"
 statistic = "ratio"
-num = ["pid:ss_max_sq_err_mm2"]
-den = ["rbf-pid:ss_max_sq_err_mm2"]
-describe = "PID / RBF-PID"
-paper_value = 3.15
+num = ["pid-again:ss_max_sq_err_mm2"]
+den = ["pid:ss_max_sq_err_mm2"]
+describe = "PID / PID"
 test = { op = ">", value = 1.0, meaning = "better" }
+equivalence = [0.95, 1.05]
+equivalence_source = "test"
+
+[[claim]]
+id = "T2"
+text = "four times the noise is worse"
+source = "test"
+study = "sine"
+statistic = "ratio"
+num = ["pid-noisy:ss_max_sq_err_mm2"]
+den = ["pid:ss_max_sq_err_mm2"]
+describe = "noisy PID / PID"
+test = { op = ">", value = 1.0, meaning = "noise hurts" }
+equivalence = [0.95, 1.05]
+equivalence_source = "test"
 "#;
     let priors = r#"
 [citation]
@@ -160,7 +217,7 @@ estimates = "docs/estimates.md"
 [[prior]]
 id = "noise"
 keys = ["sensor.noise_v_rms"]
-dist = "loguniform:0.0002:0.003"
+dist = "loguniform:0.0005:0.003"
 source = "test"
 
 [[prior]]
@@ -170,6 +227,41 @@ dist = "scale:0.95:1.05"
 source = "test"
 "#;
     Definitions::from_texts(&[("paper-b.toml", claims), ("priors-b.toml", priors)]).unwrap()
+}
+
+/// The small ledger's verdicts are the known ones: the same controller
+/// twice on the same draw is bit-identical (a ratio of exactly 1: no
+/// difference, never "fails"); four times the sensor noise raises the
+/// measured error in every draw (holds). The calibration accepts exactly
+/// the candidates whose PID error lies within a factor 2 of 0.002 mm².
+#[test]
+fn a_small_fixed_study_gets_its_known_verdicts() {
+    let defs = small_defs();
+    let n = 6;
+    let draws = run(&defs, n, None, 2);
+    let l = super::evaluate(&defs, &draws).unwrap();
+    let (t1, t2) = (&l.claims[0], &l.claims[1]);
+    assert_eq!(t1.prior.verdict, Verdict::NoDifference, "{:?}", t1.prior);
+    assert_eq!(t1.prior.ours.unwrap().p05, 1.0);
+    assert_eq!(t1.prior.ours.unwrap().p95, 1.0);
+    assert_eq!(t2.prior.verdict, Verdict::Holds, "{:?}", t2.prior);
+    assert!(t2.prior.ours.unwrap().p05 > 2.0, "{:?}", t2.prior.ours);
+    assert_eq!(t2.prior.counts.feasible, n);
+    let cal = &l.calibrations[0];
+    assert_eq!(cal.candidates, 2 * n);
+    let s = &draws.studies[0];
+    for d in s.draws.iter().filter(|d| d.feasible()) {
+        let e = ledger::observable(d, "pid:ss_max_sq_err_mm2").unwrap();
+        let inside = (0.001..=0.004).contains(&e);
+        assert_eq!(cal.accepted.contains(&d.index), inside, "draw {}: {e}", d.index);
+        // An accepted candidate runs every variant; a rejected one outside
+        // the prior set only the baseline.
+        let prior = t1.prior.draws.contains(&d.index);
+        let runs = d.runs.len();
+        assert_eq!(runs, if inside || prior { 3 } else { 1 }, "draw {}", d.index);
+    }
+    let calibrated = t2.calibrated.as_ref().unwrap();
+    assert_eq!(calibrated.draws, cal.accepted);
 }
 
 fn run(defs: &Definitions, samples: usize, shard: Option<(usize, usize)>, threads: usize) -> Draws {
@@ -182,9 +274,9 @@ fn sharded_then_merged_is_the_unsharded_ledger_byte_for_byte_for_any_thread_coun
     let defs = small_defs();
     let n = 5;
     let whole = run(&defs, n, None, 2);
-    assert_eq!(whole.studies[0].draws.len(), n);
+    assert_eq!(whole.studies[0].draws.len(), 2 * n);
     let parts: Vec<Draws> = (0..3).map(|i| run(&defs, n, Some((i, 3)), 1)).collect();
-    assert_eq!(parts.iter().map(|p| p.studies[0].draws.len()).sum::<usize>(), n);
+    assert_eq!(parts.iter().map(|p| p.studies[0].draws.len()).sum::<usize>(), 2 * n);
     // Issue 18: a missing, repeated or truncated shard is refused, never
     // merged into a smaller ledger.
     let missing = super::merge(vec![parts[0].clone(), parts[2].clone()]).unwrap_err();
@@ -202,9 +294,10 @@ fn sharded_then_merged_is_the_unsharded_ledger_byte_for_byte_for_any_thread_coun
     assert!(super::evaluate(&defs, &one).unwrap().to_json_string() == a, "claims.json depends on the thread count");
     // The ledger reads what it should: one claim, n draws, a verdict.
     let l = super::evaluate(&defs, &whole).unwrap();
-    assert_eq!(l.claims.len(), 1);
-    assert_eq!(l.claims[0].ours.unwrap().n, n);
-    assert_eq!(l.claims[0].values.len(), n);
+    assert_eq!(l.claims.len(), 2);
+    assert_eq!(l.claims[0].prior.counts.feasible, n);
+    assert_eq!(l.claims[0].prior.values.len(), n);
+    super::verify(&defs, &merged).unwrap();
     // Shards of different ledgers do not merge.
     let other = ledger::spec(&defs, "b", n, 4, true);
     let mut wrong = run(&defs, n, Some((0, 2)), 1);
@@ -381,4 +474,91 @@ fn gain_drift_is_the_largest_range_of_a_gain_over_the_settled_window_relative_to
     }
     let o = super::observe::observe(&s, &two, &metrics);
     assert_eq!(o["gain_drift@7mm"], None);
+}
+
+/// docs/estimates.md, whose rows the priors must cover.
+const ESTIMATES: &str = include_str!("../../../docs/estimates.md");
+
+/// Every estimate row of docs/estimates.md is drawn or listed as fixed with
+/// its reason by some prior, and the "In the claims ledger" list of
+/// docs/estimates.md says exactly which (status and prior ids): the two
+/// lists cannot drift apart.
+#[test]
+fn every_estimate_is_drawn_or_fixed_and_the_docs_list_says_which() {
+    use std::collections::{BTreeMap, BTreeSet};
+    let d = Definitions::builtin().unwrap();
+    let mut rows: Vec<String> = Vec::new();
+    let mut rest = ESTIMATES;
+    while let Some(i) = rest.find("<a id=\"") {
+        rest = &rest[i + 7..];
+        let id = &rest[..rest.find('"').unwrap()];
+        rows.push(id.to_uppercase());
+    }
+    assert!(rows.len() > 60, "{} rows", rows.len());
+    // From the priors: id → (statuses, prior ids).
+    let mut from_priors: BTreeMap<String, (BTreeSet<String>, BTreeSet<String>)> = BTreeMap::new();
+    for p in &d.papers {
+        for q in p.priors.priors.iter().chain(p.claims.studies.iter().flat_map(|s| &s.priors)) {
+            let status = match (&q.dist, &q.fixed, &q.pending) {
+                (_, Some(why), _) => {
+                    assert!(why.len() > 20, "prior {}: a fixed estimate says why", q.id);
+                    "fixed"
+                }
+                (_, _, Some(_)) => "pending",
+                (Some(_), None, None) => {
+                    assert!(q.source.len() > 20, "prior {}: a drawn estimate has a source", q.id);
+                    "drawn"
+                }
+                _ => unreachable!("checked by the parser"),
+            };
+            for e in q.estimate.iter().flat_map(|e| e.split(',')).map(|e| e.trim().to_uppercase()) {
+                let entry = from_priors.entry(e).or_default();
+                entry.0.insert(status.to_string());
+                entry.1.insert(q.id.clone());
+            }
+        }
+    }
+    let missing: Vec<&String> = rows.iter().filter(|r| !from_priors.contains_key(*r)).collect();
+    assert!(missing.is_empty(), "estimates neither drawn nor fixed: {missing:?}");
+    let unknown: Vec<&String> = from_priors.keys().filter(|k| !rows.contains(k)).collect();
+    assert!(unknown.is_empty(), "priors name estimates docs/estimates.md does not have: {unknown:?}");
+    assert!(!from_priors.values().any(|(s, _)| s.contains("pending")), "an estimate is still pending");
+    // The docs' list.
+    let section = &ESTIMATES[ESTIMATES.find("## In the claims ledger").expect("the section")..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |i| i + 3)];
+    let mut listed = BTreeMap::new();
+    for line in section.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| id")) {
+        let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        let statuses: BTreeSet<String> = cells[1].split(", ").map(str::to_string).collect();
+        let ids: BTreeSet<String> =
+            cells[2].split('`').enumerate().filter(|(i, _)| i % 2 == 1).map(|(_, s)| s.to_string()).collect();
+        // A study's own prior is listed with its study: only prior ids count.
+        let ids: BTreeSet<String> = ids
+            .into_iter()
+            .filter(|s| !d.papers.iter().any(|p| p.claims.studies.iter().any(|st| st.id == *s)))
+            .collect();
+        listed.insert(cells[0].to_string(), (statuses, ids));
+    }
+    assert_eq!(listed, from_priors, "docs/estimates.md#in-the-claims-ledger differs from the priors");
+}
+
+/// The long hold's windows on a real 72 s hold at 4 mm: the fixed PID
+/// (stationary by construction) has an rms error in its last 10 s within
+/// 10 % of its first 10 s; both windows are absent for a level not held.
+#[test]
+fn a_long_hold_reports_its_first_and_last_windows() {
+    let ov: Vec<(String, String)> = [
+        ("reference.positioning.levels_mm", "[4.0]"),
+        ("reference.positioning.hold_s", "72.0"),
+        ("sim.duration_s", "75.0"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    let s = neuroctl_systems::load("maglev-positioning", &ov).unwrap();
+    let (r, t) = neuroctl_sim::run(&s, Some("pid")).unwrap();
+    let o = super::observe::observe(&s, &t, &r.metrics);
+    let (first, last) = (o["hold_rms_first_um@4mm"], o["hold_rms_last_um@4mm"]);
+    let (first, last) = (first.expect("held: a first window"), last.expect("held: a last window"));
+    assert!(first > 0.0 && (last / first - 1.0).abs() < 0.1, "{first} {last}");
 }

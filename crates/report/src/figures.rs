@@ -48,6 +48,11 @@ pub enum Style {
     Crosses,
     /// Bars of this width centred on x, from 0 to y (histograms).
     Bars(f64),
+    /// One horizontal bar from x = 0 to the series' x (tornado charts). A
+    /// panel whose series are all `HBar` is drawn as a tornado chart:
+    /// one row per series, top to bottom in order, each labelled on the
+    /// y axis with its series' label (no legend).
+    HBar,
 }
 
 /// One panel (a chart).
@@ -199,6 +204,10 @@ where
         // Plot area: the panel less the label areas, margins and caption.
         let plot_px = ((w as f64 - 72.0 - 16.0).max(1.0), (h as f64 - 40.0 - 16.0 - 24.0).max(1.0));
         let log_x = axes.get(i).is_some_and(|a| a.log_x);
+        if is_tornado(panel) {
+            draw_tornado(area, panel)?;
+            continue;
+        }
         let mut builder = ChartBuilder::on(area);
         builder.caption(&panel.title, ("sans-serif", 16)).margin(8).x_label_area_size(40).y_label_area_size(72);
         if log_x {
@@ -278,6 +287,15 @@ where
                     }))
                     .map_err(e)?
             }
+            // Mixed with other styles (not a tornado panel): a bar of
+            // height 0.8 around y.
+            Style::HBar => chart
+                .draw_series(
+                    s.x.iter()
+                        .zip(&s.y)
+                        .map(|(x, y)| Rectangle::new([(0.0, *y - 0.4), (*x, *y + 0.4)], color.mix(0.7).filled())),
+                )
+                .map_err(e)?,
         };
         // A series with an empty label (a reference line, a continuation)
         // has no legend entry.
@@ -297,10 +315,10 @@ where
                 Style::Dashed => (vec![(0, 0), (8, 0)], vec![(14, 0), (22, 0)], (0, none)),
                 Style::Points => (vec![], vec![], (4, color.filled())),
                 Style::Crosses => (vec![(6, -5), (16, 5)], vec![(6, 5), (16, -5)], (0, none)),
-                Style::Bars(_) => (vec![(4, 0), (18, 0)], vec![], (0, none)),
+                Style::Bars(_) | Style::HBar => (vec![(4, 0), (18, 0)], vec![], (0, none)),
             };
             let a_style = match style {
-                Style::Bars(_) => color.mix(0.7).stroke_width(10),
+                Style::Bars(_) | Style::HBar => color.mix(0.7).stroke_width(10),
                 Style::Thick => color.stroke_width(4),
                 _ => line,
             };
@@ -321,6 +339,74 @@ where
             .draw()
             .map_err(e)?;
     }
+    Ok(())
+}
+
+/// True when every series of `panel` is an [`Style::HBar`] (a tornado chart).
+fn is_tornado(panel: &Panel) -> bool {
+    !panel.series.is_empty() && panel.series.iter().all(|s| s.style == Style::HBar)
+}
+
+/// The y-label area of a tornado chart: wide enough for its longest label
+/// at 13 px (about 7.5 px a character), within 72 … 320 px.
+fn tornado_label_px(panel: &Panel) -> u32 {
+    let longest = panel.series.iter().map(|s| s.label.chars().count()).max().unwrap_or(0) as f64;
+    (LEGEND_CHAR_W_PX * longest + 16.0).clamp(72.0, 320.0) as u32
+}
+
+/// A tornado chart: one horizontal bar per series (its first x), the first
+/// series on top, its label on the y axis, a line at x = 0.
+fn draw_tornado<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::coord::ranged1d::SegmentValue;
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let n = panel.series.len() as i32;
+    let value = |s: &Series| s.x.first().copied().filter(|x| x.is_finite()).unwrap_or(0.0);
+    let (lo, hi) = panel.series.iter().map(value).fold((0.0f64, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+    let pad = 0.05 * (hi - lo).max(1e-3);
+    let (lo, hi) = (lo - pad, hi + pad);
+    let labels: Vec<String> = panel.series.iter().map(|s| s.label.clone()).collect();
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 16))
+        .margin(8)
+        .x_label_area_size(40)
+        .y_label_area_size(tornado_label_px(panel))
+        .build_cartesian_2d(lo..hi, (0..n).into_segmented())
+        .map_err(e)?;
+    // Row k (from the bottom) shows series n − 1 − k.
+    let label = |v: &SegmentValue<i32>| match v {
+        SegmentValue::CenterOf(k) if (0..n).contains(k) => labels[(n - 1 - k) as usize].clone(),
+        _ => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(n as usize)
+        .y_label_formatter(&label)
+        .x_label_formatter(&|v| tick_on_axis(*v, (lo, hi)))
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(e)?;
+    for (i, s) in panel.series.iter().enumerate() {
+        let row = n - 1 - i as i32;
+        let color = PALETTE[s.color % PALETTE.len()];
+        let corners = || [(0.0, SegmentValue::Exact(row)), (value(s), SegmentValue::Exact(row + 1))];
+        chart.draw_series([Rectangle::new(corners(), color.mix(0.75).filled())]).map_err(e)?;
+        // A white frame separates neighbouring rows.
+        chart.draw_series([Rectangle::new(corners(), WHITE.stroke_width(3))]).map_err(e)?;
+    }
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, SegmentValue::Exact(0)), (0.0, SegmentValue::Exact(n))],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(e)?;
     Ok(())
 }
 
@@ -595,6 +681,31 @@ mod tests {
         assert!(!segment_meets_box((0.0, 0.0), (0.7, 1.0), b), "passes left of it");
         assert!(!segment_meets_box((0.5, 0.5), (0.5, 0.5), b), "a point outside");
         assert!(segment_meets_box((0.0, 0.9), (2.0, 0.9), b), "a horizontal line through it");
+    }
+
+    #[test]
+    fn a_tornado_chart_labels_its_rows_on_the_axis_not_in_a_legend() {
+        let bar = |label: &str, x: f64, color| Series {
+            label: label.into(),
+            x: vec![x],
+            y: vec![0.0],
+            color,
+            style: Style::HBar,
+        };
+        let panel = Panel {
+            title: "PRCC".into(),
+            x_label: "PRCC".into(),
+            y_label: String::new(),
+            series: vec![bar("coupling-acceleration *", 0.8, 1), bar("sensor-noise", -0.3, 2)],
+            equal_aspect: false,
+        };
+        assert!(is_tornado(&panel));
+        assert!(tornado_label_px(&panel) > 72, "a long name widens the label area");
+        let fig = Figure { name: "t".into(), title: "T".into(), panels: vec![panel], contour_left: false };
+        let svg = render_svg(&fig).unwrap();
+        assert!(svg.contains("coupling-acceleration *") && svg.contains("sensor-noise"), "names on the axis");
+        // No legend box: a legend is a rect with the legend's grey border.
+        assert!(!svg.contains("#A0A0A0"), "a tornado chart has no legend");
     }
 
     #[test]

@@ -17,7 +17,8 @@ table.cmp thead th{background:#f3f4f6;text-align:center}
 table.cmp tbody th{text-align:left;background:#fafafa;font-weight:500}
 td.paper{color:#555}td.ours{font-weight:600;color:#0b4f8a}
 td.na{color:#b03a2e}table.cmp td.text{text-align:left;font-weight:400;min-width:9rem}
-table.plain td.ours{white-space:nowrap}table.cmp td.verdict{text-align:center;font-weight:700}td.holds{color:#1e7b34;background:#eaf6ec}td.fails{color:#b03a2e;background:#fbecea}td.depends{color:#8a6d00;background:#fff8e1}
+table.plain td.ours{white-space:nowrap}table.cmp td.verdict{text-align:center;font-weight:700}td.holds{color:#1e7b34;background:#eaf6ec}td.fails{color:#b03a2e;background:#fbecea}td.depends{color:#8a6d00;background:#fff8e1}td.no-difference{color:#355c7d;background:#eef3f8}td.untestable{color:#555;background:#f1f1f1}
+div.ledger table.cmp{font-size:.78rem}div.ledger td.text{min-width:5rem}div.ledger td.ours{white-space:normal}
 td .why{display:block;font-weight:400;font-size:.75rem;color:#777}
 tr.ratio th,tr.ratio td{background:#fffbea;font-style:italic}
 figure{margin:1.6rem 0}figure svg{max-width:100%;height:auto;border:1px solid #eee}
@@ -78,11 +79,17 @@ pub fn to_html(r: &Report) -> Result<String, String> {
         h.push_str("<p class=\"note\">This is a <strong>--quick</strong> run with shortened scenarios: the numbers are for smoke tests, not for comparison.</p>\n");
     }
     if let Some(l) = &r.ledger {
-        h.push_str("<h2>The claims ledger</h2>\n<div class=\"scroll\">");
+        h.push_str("<h2>The claims ledger</h2>\n<div class=\"scroll ledger\">");
         h.push_str(&l.table.to_html());
         h.push_str("</div>\n");
         h.push_str(&format!("<p>{}</p>\n", prose(&l.paragraph)));
-        h.push_str("<details><summary>One figure per claim</summary>\n");
+        for (t, p) in &l.extra {
+            h.push_str("<div class=\"scroll\">");
+            h.push_str(&t.to_html());
+            h.push_str("</div>\n");
+            h.push_str(&format!("<p>{}</p>\n", prose(p)));
+        }
+        h.push_str("<details><summary>One figure per claim and per calibration</summary>\n");
         for f in &l.figures {
             h.push_str(&figure_html(f)?);
         }
@@ -126,6 +133,10 @@ pub fn to_markdown(r: &Report) -> String {
         m.push_str("## The claims ledger\n\n");
         m.push_str(&l.table.to_markdown());
         m.push_str(&format!("\n{}\n\n", l.paragraph));
+        for (t, p) in &l.extra {
+            m.push_str(&t.to_markdown());
+            m.push_str(&format!("\n{p}\n\n"));
+        }
         for f in &l.figures {
             m.push_str(&format!("![{}](figures/{}.png)\n", f.title, f.name));
         }

@@ -335,10 +335,13 @@ mod tests {
 /// number (or a short numeric phrase such as "0.00159 (held 20/20)") is set
 /// right-aligned like the comparison tables' values, prose left-aligned.
 fn plain_cell_class(c: &str) -> &'static str {
-    match c {
+    // A verdict, alone or first in "verdict · effect".
+    match c.split(" · ").next().unwrap_or(c) {
         "holds" => "verdict holds",
         "fails" => "verdict fails",
         "depends" => "verdict depends",
+        "no-difference" => "verdict no-difference",
+        "untestable" => "verdict untestable",
         _ => {
             let numeric = c.chars().next().is_some_and(|ch| ch.is_ascii_digit() || "+-−∞[—<>".contains(ch))
                 || c.starts_with("N/A");
@@ -360,6 +363,9 @@ mod plain_cell_tests {
         assert_eq!(plain_cell_class("holds"), "verdict holds");
         assert_eq!(plain_cell_class("fails"), "verdict fails");
         assert_eq!(plain_cell_class("depends"), "verdict depends");
+        assert_eq!(plain_cell_class("no-difference · none"), "verdict no-difference");
+        assert_eq!(plain_cell_class("untestable · none"), "verdict untestable");
+        assert_eq!(plain_cell_class("holds · consistent"), "verdict holds");
         assert_eq!(plain_cell_class("1.00 [0.384, 1.06] (n = 64)"), "ours");
         assert_eq!(plain_cell_class("N/A (N/A–N/A), held 0/20"), "ours");
         assert_eq!(plain_cell_class("The RRNN has a smaller mean contour error than the RNN."), "text");

@@ -3,26 +3,31 @@
 //!
 //! ```text
 //! baseline-stable-{x,y}  ρ < 1: the spectral radius of the axis' sampled loop on the drawn
-//!                        rig with the baseline's law (the RNN, its network linearized at
-//!                        its initial state: design.rs, `analyze_law`)
+//!                        rig closed by the law both network controllers share, U = K_s S
+//!                        (design.rs, `analyze`: `neuroctl design`'s loop)
 //! steady-command-{x,y}   max over one cycle of |i_ss(t)|  <  U_max
 //!                        i_ss: the steady drive current that keeps the table on the contour
 //!                        (eq. 3 with friction, coupling, ripple, loads and, two-mass, the
 //!                        spring; `XyTable::steady_state`), sampled every T
 //! ```
 //!
-//! **baseline-stable.** The network controllers' loops are designed on the
-//! paper's nominal model (K_s, λ); a drawn rig (its J, B, K_t, lag, delay,
-//! filter, compliance) meets them. Paper A reports its RNN tracking both
-//! contours (Table 1): a rig on which the RNN's linear loop is unstable is
-//! not the paper's rig.
+//! **baseline-stable.** The network controllers' sliding-surface law K_s S
+//! is designed on the paper's nominal model (K_s, λ); a drawn rig (its J,
+//! B, K_t, lag, delay, filter, compliance, encoder) meets it. Paper A
+//! reports its RNN tracking both contours (Table 1): a rig on which that
+//! loop is unstable is not the paper's rig. The network terms start at zero
+//! and adapt within bounds; their linearization at the initial state is
+//! not a feasibility rule: with per-sample rates (docs/estimates.md#a28) it
+//! gives ρ = 1.52 on the nominal rig while the RNN runs there, saturated,
+//! at a 26.8 µm mean error (`neuroctl run xy-circle --controller rnn --set
+//! controller.per_sample_rates=true`) — a rule must not exclude a rig on
+//! which the baseline demonstrably runs.
 //!
 //! **steady-command.** A contour whose steady current exceeds the drive's
 //! limit cannot be followed by any controller: the command saturates for as
 //! long as the demand stays above the limit, and the comparison of two
 //! controllers is then a comparison of two saturated drives.
 
-use neuroctl_core::control::rrnn_smc::Law;
 use neuroctl_core::plants::xy_table::XyTable;
 use neuroctl_sim::system::{Bound, Feasibility};
 
@@ -55,7 +60,7 @@ pub fn steady_command_a(s: &XyScenario) -> [f64; 2] {
 
 /// The rules evaluated on `s` (module docs).
 pub fn rules(s: &XyScenario) -> Vec<Feasibility> {
-    let radius = match super::design::analyze_law(s, Law::Rnn) {
+    let radius = match super::design::analyze(s) {
         Ok(a) => [a[0].spectral_radius, a[1].spectral_radius],
         Err(_) => [f64::NAN; 2],
     };
@@ -66,7 +71,7 @@ pub fn rules(s: &XyScenario) -> Vec<Feasibility> {
         out.push(Feasibility {
             rule: format!("baseline-stable-{name}"),
             text: format!(
-                "the baseline (RNN) sampled loop of the {name} axis on this rig, its network linearized at its initial state, is stable: spectral radius ρ < 1"
+                "the {name} axis' sampled loop on this rig closed by the law the network controllers share, U = K_s S, is stable: spectral radius ρ < 1"
             ),
             value: radius[a],
             limit: 1.0,
@@ -143,14 +148,14 @@ mod tests {
         assert!(r.iter().find(|f| f.rule == "steady-command-y").unwrap().ok());
     }
 
-    /// The stability rule is the design analysis of the RNN's loop: a
+    /// The stability rule is the design analysis of the K_s S loop: a
     /// computation delay of 0.95 ms with twice the y axis' K_s (0.75 → 1.5)
-    /// loses its margin (ρ = 1.066, `neuroctl design xy-circle --json`).
+    /// loses its margin (ρ = 1.065, `neuroctl design xy-circle --json`).
     #[test]
-    fn the_stability_rule_is_the_rnn_loop_analysis() {
+    fn the_stability_rule_is_the_sliding_surface_loop_analysis() {
         let s = load("xy-circle", &[]);
         let r = rules(&s);
-        let a = crate::design::analyze_law(&s, Law::Rnn).unwrap();
+        let a = crate::design::analyze(&s).unwrap();
         assert_eq!(r[0].value, a[0].spectral_radius);
         assert_eq!(r[1].value, a[1].spectral_radius);
         let s = load("xy-circle", &[("controller.y.ks", "1.5"), ("sim.computation_delay_s", "0.00095")]);
