@@ -57,14 +57,16 @@ fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
         .map_err(internal)
 }
 
-/// Writes `claims.json`, `draws.json` and (unless `figures` is false)
-/// `figures/claim-*.svg|png` into `dir`.
-pub fn write_ledger(dir: &Path, draws: &Draws, ledger: &Ledger, figures: bool) -> Result<(), Failure> {
+/// Writes `draws.json` and, for a whole ledger, `claims.json` and (unless
+/// `figures` is false) `figures/claim-*.svg|png` and `figures/calibration-*`
+/// into `dir`. A shard (`ledger` none) writes only its draws: its verdicts
+/// need every candidate (`claims-merge`).
+pub fn write_ledger(dir: &Path, draws: &Draws, ledger: Option<&Ledger>, figures: bool) -> Result<(), Failure> {
     crate::outdir::clear(dir, crate::outdir::CLAIMS)
         .with_context(|| format!("cannot clear {}", dir.display()))
         .map_err(internal)?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display())).map_err(internal)?;
-    if figures {
+    if let (true, Some(ledger)) = (figures, ledger) {
         let figs = dir.join("figures");
         std::fs::create_dir_all(&figs)
             .with_context(|| format!("cannot create {}", figs.display()))
@@ -81,7 +83,10 @@ pub fn write_ledger(dir: &Path, draws: &Draws, ledger: &Ledger, figures: bool) -
     let mut d = serde_json::to_string(draws).map_err(internal)?;
     d.push('\n');
     write_text(&dir.join("draws.json"), &d)?;
-    write_text(&dir.join("claims.json"), &ledger.to_json_string())
+    match ledger {
+        Some(l) => write_text(&dir.join("claims.json"), &l.to_json_string()),
+        None => Ok(()),
+    }
 }
 
 /// Loads and checks the built-in definitions (bad data is bad input).
@@ -93,8 +98,8 @@ pub fn definitions() -> Result<Definitions, Failure> {
     Ok(defs)
 }
 
-/// Runs the ledger; returns the draws and the evaluated ledger, or `None`
-/// when interrupted.
+/// Runs the ledger; returns the draws and the evaluated ledger (none for a
+/// shard), or `None` when interrupted.
 #[allow(clippy::too_many_arguments)]
 pub fn run_ledger(
     defs: &Definitions,
@@ -106,7 +111,7 @@ pub fn run_ledger(
     shard: Option<(usize, usize)>,
     threads: usize,
     progress: Option<&crate::progress::Progress>,
-) -> Result<Option<(Draws, Ledger)>, Failure> {
+) -> Result<Option<(Draws, Option<Ledger>)>, Failure> {
     let mut spec = ledger::spec(defs, paper, samples, seed, quick);
     spec.only = only.to_vec();
     let restricted;
@@ -144,8 +149,11 @@ pub fn run_ledger(
     if cancel.load(std::sync::atomic::Ordering::SeqCst) {
         return Ok(None);
     }
+    if shard.is_some() {
+        return Ok(Some((draws, None)));
+    }
     let ledger = claims::evaluate(defs, &draws).map_err(|e| internal(anyhow!(e)))?;
-    Ok(Some((draws, ledger)))
+    Ok(Some((draws, Some(ledger))))
 }
 
 /// A one-screen summary of the ledger: per claim the prior and the
@@ -247,19 +255,27 @@ pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
         eprintln!("interrupted: no ledger written");
         return Ok(130);
     };
-    write_ledger(&a.out, &draws, &ledger, shard.is_none())?;
-    print_ledger(&ledger);
+    write_ledger(&a.out, &draws, ledger.as_ref(), shard.is_none())?;
     let runs: usize = draws.studies.iter().map(|s| s.draws.iter().map(|d| d.runs.len()).sum::<usize>()).sum();
-    say!(
-        "{}{} claims, {} draws per study{}, {runs} runs; wrote {}/claims.json, draws.json{}; wall time {:.2} s",
-        if a.quick { "smoke: " } else { "" },
-        ledger.claims.len(),
-        samples,
-        draws.shard.as_ref().map(|s| format!(" (shard {s})")).unwrap_or_default(),
-        a.out.display(),
-        if shard.is_none() { ", figures/" } else { "" },
-        started.elapsed().as_secs_f64()
-    );
+    let smoke = if a.quick { "smoke: " } else { "" };
+    match &ledger {
+        Some(ledger) => {
+            print_ledger(ledger);
+            say!(
+                "{smoke}{} claims, {} draws per study, {runs} runs; wrote {}/claims.json, draws.json, figures/; wall time {:.2} s",
+                ledger.claims.len(),
+                samples,
+                a.out.display(),
+                started.elapsed().as_secs_f64()
+            );
+        }
+        None => say!(
+            "{smoke}shard {}: {runs} runs; wrote {}/draws.json (`neuroctl claims-merge` joins the shards into the ledger); wall time {:.2} s",
+            draws.shard.as_deref().unwrap_or(""),
+            a.out.display(),
+            started.elapsed().as_secs_f64()
+        ),
+    }
     Ok(0)
 }
 
@@ -289,7 +305,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u8, Failure> {
             .map_err(|e| bad_input(anyhow!("claims-merge: {}: {e}", d.display())))?;
     }
     let ledger = claims::evaluate(&defs, &merged).map_err(|e| internal(anyhow!(e)))?;
-    write_ledger(out, &merged, &ledger, true)?;
+    write_ledger(out, &merged, Some(&ledger), true)?;
     print_ledger(&ledger);
     say!(
         "{}merged {} shards into {}/claims.json",

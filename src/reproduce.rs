@@ -109,7 +109,8 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
         eprintln!("interrupted during the claims ledger; no report written");
         return Ok(130);
     };
-    crate::claims_cmd::write_ledger(&out.join("claims"), &draws, &ledger, false)?;
+    let ledger = ledger.expect("an unsharded ledger is evaluated");
+    crate::claims_cmd::write_ledger(&out.join("claims"), &draws, Some(&ledger), false)?;
     progress.finish(&format!("{} claims, {samples} draws per study", ledger.claims.len()));
 
     // Paper B's Tables 2–3 over designs × seeds, the mechanism and the noise sweep.

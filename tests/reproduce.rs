@@ -591,49 +591,69 @@ fn every_row_of_the_claims_ledger_is_the_claim_in_claims_json_in_both_documents(
     let claims = read_json(&out.join("claims/claims.json"));
     let claims = claims["claims"].as_array().unwrap();
     let t = both(&md, &html, "The claims ledger", false);
-    // The claim itself is the row's label; seven columns follow it.
-    assert_eq!(t.columns[0], "the paper says");
-    assert_eq!(t.columns.len(), 7, "{:?}", t.columns);
+    // The claim itself is the row's label; nine columns follow it.
+    assert_eq!(t.columns[0], "paper");
+    assert_eq!(t.columns.len(), 9, "{:?}", t.columns);
     assert_eq!(t.rows.len(), claims.len(), "one row per claim");
+    let interval = |o: &serde_json::Value| match num(&o["median"]) {
+        Some(m) => {
+            format!("{} [{}, {}]", fmt_stat(m), fmt_stat(num(&o["p05"]).unwrap()), fmt_stat(num(&o["p95"]).unwrap()))
+        }
+        None => "N/A".into(),
+    };
     for (c, (label, cells)) in claims.iter().zip(&t.rows) {
         let id = c["id"].as_str().unwrap();
         let cell: Vec<&str> = cells.iter().map(|x| x.ours.as_str()).collect();
-        assert_eq!(*label, format!("{id} (paper {})", c["paper"].as_str().unwrap().to_uppercase()));
-        assert_eq!(cell[0], c["text"].as_str().unwrap(), "{id}");
-        assert_eq!(cell[1], c["statistic"].as_str().unwrap(), "{id}");
-        assert_eq!(cell[2], num(&c["paper_value"]).map_or("—".into(), fmt_stat), "{id}: paper value");
-        let o = &c["ours"];
-        let ours = match num(&o["median"]) {
-            Some(m) => format!(
-                "{} [{}, {}] (n = {})",
-                fmt_stat(m),
-                fmt_stat(num(&o["p05"]).unwrap()),
-                fmt_stat(num(&o["p95"]).unwrap()),
-                o["n"].as_u64().unwrap()
-            ),
-            None => "N/A".into(),
-        };
-        assert_eq!(cell[3], ours, "{id}: ours");
-        assert_eq!(cell[4], c["test"]["rule"].as_str().unwrap(), "{id}: test");
-        let verdict = c["verdict"].as_str().unwrap();
-        assert_eq!(cell[5], verdict, "{id}: verdict");
-        if verdict == "depends" {
-            for d in c["deciding"].as_array().unwrap() {
-                let named = format!("{} (PRCC {:+.2})", d["key"].as_str().unwrap(), num(&d["effect"]).unwrap());
-                assert!(cell[6].contains(&named), "{id}: {named} not in {:?}", cell[6]);
+        assert_eq!(*label, format!("{id} ({})", c["paper"].as_str().unwrap().to_uppercase()));
+        assert_eq!(cell[0], num(&c["paper_value"]).map_or("—".into(), fmt_stat), "{id}: paper value");
+        assert_eq!(cell[1], c["test"]["rule"].as_str().unwrap(), "{id}: test");
+        let verdict = format!("{} · {}", c["verdict"].as_str().unwrap(), c["effect"].as_str().unwrap());
+        assert_eq!(cell[2], verdict, "{id}: verdict");
+        assert_eq!(cell[3], interval(&c["ours"]), "{id}: ours");
+        let n = &c["counts"];
+        assert!(
+            cell[4].starts_with(&format!("feasible {} of {}; compared {}", n["feasible"], n["draws"], n["compared"])),
+            "{id}: {}",
+            cell[4]
+        );
+        let cal = &c["calibrated"];
+        let target = if c["calibration_target"] == true { " (its target)" } else { "" };
+        assert_eq!(
+            cell[5],
+            format!("{} · {}{target}", cal["verdict"].as_str().unwrap(), cal["effect"].as_str().unwrap()),
+            "{id}"
+        );
+        assert_eq!(cell[6], interval(&cal["ours"]), "{id}: calibrated ours");
+        assert!(
+            cell[7].starts_with(&format!(
+                "accepted {}, feasible {} of {}",
+                cal["counts"]["accepted"], cal["counts"]["feasible"], cal["counts"]["draws"]
+            )),
+            "{id}: {}",
+            cell[7]
+        );
+        for j in [c, cal] {
+            for d in j["deciding"].as_array().unwrap() {
+                let named = format!("{} ({:+.2})", d["unknown"].as_str().unwrap(), num(&d["effect"]).unwrap());
+                assert!(cell[8].contains(&named), "{id}: {named} not in {:?}", cell[8]);
             }
-        } else {
-            assert_eq!(cell[6], "—", "{id}");
+        }
+        if c["deciding"].as_array().unwrap().is_empty() && cal["deciding"].as_array().unwrap().is_empty() {
+            assert_eq!(cell[8], "—", "{id}");
         }
     }
     // The paragraph's counts are the table's.
-    let count = |v: &str| claims.iter().filter(|c| c["verdict"] == v).count();
+    let tally = |f: &dyn Fn(&serde_json::Value) -> &serde_json::Value| {
+        ["holds", "fails", "no-difference", "untestable", "depends"]
+            .iter()
+            .map(|v| format!("{} {v}", claims.iter().filter(|c| f(c) == v).count()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let counts = format!(
-        "Of {} claims, {} hold, {} fail and {} depend on the unknowns",
-        claims.len(),
-        count("holds"),
-        count("fails"),
-        count("depends")
+        "Prior ledger: {}. Calibrated ledger: {}.",
+        tally(&|c| &c["verdict"]),
+        tally(&|c| &c["calibrated"]["verdict"])
     );
     assert!(md.contains(&counts) && html.contains(&counts), "{counts}");
 }

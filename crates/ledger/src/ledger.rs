@@ -724,8 +724,7 @@ pub fn verify(defs: &Definitions, draws: &Draws) -> Result<(), String> {
                     }
                     let variant = st.def.variants.iter().find(|x| x.id == *v).expect("a planned variant");
                     for (u, unk) in st.unknowns.iter().enumerate() {
-                        let applies = st.applies(u, v) && !unk.keys.iter().any(|k| super::plan::owns(variant, k));
-                        if applies && run.values.get(u).copied().flatten() != Some(d.values[u]) {
+                        if st.holds_drawn(u, variant) && run.values.get(u).copied().flatten() != Some(d.values[u]) {
                             return Err(format!(
                                 "study `{}`, draw {i}, {v}: ran with {} = {:?}, the draw's is {}",
                                 r.id,

@@ -284,6 +284,19 @@ impl StudyPlan {
         self.unknowns[u].variants.as_ref().is_none_or(|vs| vs.iter().any(|v| v == variant))
     }
 
+    /// True when the run of `variant` holds unknown `u`'s drawn value in its
+    /// first key: `u` applies to it, the variant does not set the key
+    /// itself, and no later unknown that applies to it sets the key too (a
+    /// study's own prior on a key of the paper's, as the robustness
+    /// studies' mass variation, wins).
+    pub fn holds_drawn(&self, u: usize, variant: &VariantDef) -> bool {
+        let key = &self.unknowns[u].keys[0];
+        self.applies(u, &variant.id)
+            && !owns(variant, key)
+            && !(u + 1..self.unknowns.len())
+                .any(|w| self.applies(w, &variant.id) && self.unknowns[w].keys.contains(key))
+    }
+
     /// The overrides of the rig of `draw` after `base`: the drawn values
     /// that apply to every variant, and the run seed.
     pub fn rig_overrides(&self, draw: &Draw) -> Vec<(String, String)> {

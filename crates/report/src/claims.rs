@@ -133,11 +133,11 @@ pub fn section(ledger: &Ledger) -> LedgerSection {
         .map(|c| {
             let cal = c.calibrated.as_ref();
             let target = if c.calibration_target { " (its target)" } else { "" };
-            let deciding = [Some(&c.prior), cal]
+            let deciding = [("prior", Some(&c.prior)), ("calibrated", cal)]
                 .iter()
-                .flatten()
-                .map(|j| deciding_text(j))
-                .filter(|t| t != "—")
+                .filter_map(|(name, j)| j.map(|j| (name, deciding_text(j))))
+                .filter(|(_, t)| t != "—")
+                .map(|(name, t)| format!("{name}: {t}"))
                 .collect::<Vec<_>>();
             vec![
                 format!("{} ({})", c.def.id, c.paper.to_uppercase()),
@@ -149,15 +149,15 @@ pub fn section(ledger: &Ledger) -> LedgerSection {
                 cal.map(|j| format!("{}{target}", verdict_text(j))).unwrap_or_else(|| "—".into()),
                 cal.map(ours_text).unwrap_or_else(|| "—".into()),
                 cal.map(|j| counts_text(&j.counts)).unwrap_or_else(|| "—".into()),
-                if deciding.is_empty() { "—".into() } else { deciding.join(" | ") },
+                if deciding.is_empty() { "—".into() } else { deciding.join(" ∥ ") },
             ]
         })
         .collect();
     let s = &ledger.spec;
     let table = PlainTable {
         caption: format!(
-            "{}The claims ledger — {} feasible draws per study over the seeds and the priors (ledger seed {}), and the draws the calibration accepted; ours: median [p05, p95] of the statistic",
-            if smoke { "SMOKE TEST (--quick: shortened scenarios, not results) — " } else { "" },
+            "The claims ledger{} — {} feasible draws per study over the seeds and the priors (ledger seed {}), and the draws the calibration accepted; ours: median [p05, p95] of the statistic",
+            if smoke { " — SMOKE TEST (--quick: shortened scenarios, not results)" } else { "" },
             s.samples,
             s.seed
         ),
@@ -419,36 +419,66 @@ pub fn figures(ledger: &Ledger) -> Vec<Figure> {
     ledger.claims.iter().map(|c| claim_figure(c, ledger.spec.quick)).collect()
 }
 
+/// Counts of `values` in `bins` equal bins over [lo, hi]: `(centres, counts, width)`.
+pub fn binned(values: &[f64], lo: f64, hi: f64, bins: usize) -> (Vec<f64>, Vec<f64>, f64) {
+    let w = (hi - lo) / bins as f64;
+    let mut counts = vec![0.0; bins];
+    for v in values {
+        let i = (((v - lo) / w).floor().max(0.0) as usize).min(bins - 1);
+        counts[i] += 1.0;
+    }
+    ((0..bins).map(|i| lo + (i as f64 + 0.5) * w).collect(), counts, w)
+}
+
+/// Bins of a claim histogram over the panel's x range.
+const CLAIM_BINS: usize = 30;
+
 fn claim_figure(c: &ClaimResult, smoke: bool) -> Figure {
     let log = matches!(c.def.statistic, Kind::Ratio | Kind::WorstFactor | Kind::GeomeanRatio | Kind::Value);
     let tr = |x: f64| if log { x.log10() } else { x };
     let shown = |v: &f64| v.is_finite() && (!log || *v > 0.0);
-    let mut series = Vec::new();
-    let mut h = 1.0f64;
-    let mut off = Vec::new();
-    let mut xs = Vec::new();
     let sets: Vec<(&str, &Judgement, usize)> =
         [Some(("prior", &c.prior, 1)), c.calibrated.as_ref().map(|j| ("calibrated", j, 5))]
             .into_iter()
             .flatten()
             .collect();
-    for (name, j, color) in &sets {
-        let vals: Vec<f64> = j.values.iter().filter(|v| !v.is_nan()).copied().collect();
-        let finite: Vec<f64> = vals.iter().filter(|v| shown(v)).map(|v| tr(*v)).collect();
-        off.push(format!("{name}: {} compared, {} at ±∞ or 0", vals.len(), vals.len() - finite.len()));
-        let (hx, hy, w) = histogram(&finite, 20);
-        h = hy.iter().copied().fold(h, f64::max);
-        xs.extend(finite);
-        series.push(Series { label: format!("{name} draws"), x: hx, y: hy, color: *color, style: Style::Bars(w) });
-    }
     let threshold = match c.test {
         neuroctl_ledger::Test::Greater(t) | neuroctl_ledger::Test::Less(t) => vec![t],
         neuroctl_ledger::Test::Between(a, b) => vec![a, b],
     };
+    // The panel's x range: every value and every line drawn, with room on
+    // both sides so that no line sits on the frame.
+    let mut xs: Vec<f64> = Vec::new();
+    for (_, j, _) in &sets {
+        xs.extend(j.values.iter().filter(|v| shown(v)).map(|v| tr(*v)));
+        if let Some(i) = j.ours {
+            xs.extend([i.p05, i.median, i.p95].into_iter().filter(|x| shown(x)).map(tr));
+        }
+    }
+    xs.extend(threshold.iter().copied().filter(|x| shown(x)).map(tr));
+    xs.extend(c.def.paper_value.filter(|x| shown(x)).map(tr));
+    let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+    let (lo, hi) = if lo.is_finite() {
+        let span = (hi - lo).max(if log { 0.2 } else { 0.1 * lo.abs().max(1e-3) });
+        (lo - 0.06 * span, hi + 0.06 * span)
+    } else {
+        (0.0, 1.0)
+    };
+    let mut series = Vec::new();
+    let mut h = 1.0f64;
+    let mut off = Vec::new();
+    for (name, j, color) in &sets {
+        let vals: Vec<f64> = j.values.iter().filter(|v| !v.is_nan()).copied().collect();
+        let finite: Vec<f64> = vals.iter().filter(|v| shown(v)).map(|v| tr(*v)).collect();
+        off.push(format!("{name}: {} compared, {} at ±∞ or 0", vals.len(), vals.len() - finite.len()));
+        let (hx, hy, w) = binned(&finite, lo, hi, CLAIM_BINS);
+        h = hy.iter().copied().fold(h, f64::max);
+        let width = if *name == "prior" { w } else { 0.55 * w };
+        series.push(Series { label: format!("{name} draws"), x: hx, y: hy, color: *color, style: Style::Bars(width) });
+    }
     for (k, t) in threshold.into_iter().enumerate() {
         let label = if k == 0 { format!("threshold {}", c.test.describe()) } else { String::new() };
         series.push(vline(&label, tr(t), h, 0, Style::Dashed));
-        xs.push(tr(t));
     }
     if let Some(i) = c.prior.ours {
         for (label, x, style) in
@@ -461,15 +491,9 @@ fn claim_figure(c: &ClaimResult, smoke: bool) -> Figure {
     }
     if let Some(p) = c.def.paper_value.filter(|p| !log || *p > 0.0) {
         series.push(vline(&format!("paper {}", fmt_stat(p)), tr(p), h, 2, Style::Thick));
-        xs.push(tr(p));
     }
-    // Room on both sides, so that no line sits on the frame.
-    let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
-    if lo.is_finite() {
-        let pad = 0.08 * (hi - lo).max(if log { 0.2 } else { 0.1 * lo.abs().max(1e-3) });
-        series.push(reach(lo - pad));
-        series.push(reach(hi + pad));
-    }
+    series.push(reach(lo));
+    series.push(reach(hi));
     let mut sens: Vec<&neuroctl_ledger::evaluate::Sensitivity> =
         c.prior.sensitivity.iter().filter(|s| s.prcc.is_some()).collect();
     sens.sort_by(|a, b| b.prcc.unwrap_or(0.0).abs().total_cmp(&a.prcc.unwrap_or(0.0).abs()));
