@@ -126,9 +126,11 @@ pub fn run_ledger(
     let bar = (progress.is_none() && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new(0);
         b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] claims {bar:30} {pos}/{len} ETA {eta}",
-            )
+            indicatif::ProgressStyle::with_template(if quick {
+                "{spinner} [{elapsed_precise}] claims (smoke) {bar:30} {pos}/{len} ETA {eta}"
+            } else {
+                "{spinner} [{elapsed_precise}] claims {bar:30} {pos}/{len} ETA {eta}"
+            })
             .expect("a valid template"),
         );
         b
@@ -139,7 +141,9 @@ pub fn run_ledger(
             b.set_length(total as u64);
             b.set_position(done as u64);
         }
-        (None, None) if done.is_multiple_of(200) || done == total => eprintln!("[{done}/{total}] claims runs"),
+        (None, None) if done.is_multiple_of(200) || done == total => {
+            eprintln!("{}[{done}/{total}] claims runs", if quick { "smoke: " } else { "" })
+        }
         (None, None) => {}
     })
     .map_err(|e| bad_input(anyhow!(e)))?;

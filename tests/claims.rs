@@ -303,15 +303,16 @@ fn claims_merge_refuses_edited_shards() {
     }
 }
 
-/// `--quick` is a smoke test: every line `claims` prints says so, and
-/// claims.json carries `"smoke": true`.
+/// `--quick` is a smoke test: every line `claims` prints (stdout and the
+/// progress on stderr) says so, and claims.json carries `"smoke": true`.
 #[test]
 fn quick_is_a_smoke_test_on_every_line() {
     let dir = tmp("smoke");
     let o = claims(&[], &dir);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.lines().count() > 3, "{text}");
-    for line in text.lines() {
+    let err = String::from_utf8_lossy(&o.stderr);
+    for line in text.lines().chain(err.lines()) {
         assert!(line.contains("smoke"), "a --quick line without 'smoke': {line}");
     }
     let v: Value = serde_json::from_slice(&std::fs::read(dir.join("claims.json")).unwrap()).unwrap();

@@ -150,6 +150,9 @@ pub struct Posterior {
     pub feasible_values: Vec<f64>,
     /// The accepted ones'.
     pub accepted_values: Vec<f64>,
+    /// For a choice: per value, how many feasible and how many accepted
+    /// candidates hold it.
+    pub choice_counts: Option<Vec<(String, usize, usize)>>,
 }
 
 /// One of the candidates nearest to the paper's baseline.
@@ -504,15 +507,23 @@ fn calibrate(
         .into_iter()
         .map(|k| distances[k].0)
         .collect();
+    // Nearest first: the candidates whose every target ran (a stopped
+    // candidate's distance is only a lower bound), then the fewest targets
+    // outside the band, the distance, the largest finite target distance.
     let key = |c: &Closest| {
+        let stopped = c.targets.iter().any(|t| t.distance.is_nan());
         // Targets not run (NaN) count neither as outside nor inside.
         let outside = c.targets.iter().filter(|t| t.distance > cal.tolerance).count();
         let finite = c.targets.iter().map(|t| t.distance).filter(|d| d.is_finite()).fold(0.0, f64::max);
-        (outside, c.distance, finite)
+        (stopped, outside, c.distance, finite)
     };
     all.sort_by(|a, b| {
         let (x, y) = (key(a), key(b));
-        x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)).then(x.2.total_cmp(&y.2)).then(a.index.cmp(&b.index))
+        x.0.cmp(&y.0)
+            .then(x.1.cmp(&y.1))
+            .then(x.2.total_cmp(&y.2))
+            .then(x.3.total_cmp(&y.3))
+            .then(a.index.cmp(&b.index))
     });
     all.truncate(CLOSEST);
     // Every unknown of the target studies, once (by id).
@@ -529,7 +540,17 @@ fn calibrate(
             let acc: Vec<f64> = accepted.iter().map(|&i| val(i)).collect();
             let ks = abc::ks_statistic(&acc, &feas);
             let crit = abc::ks_critical(acc.len(), feas.len());
+            let choice_counts = unk.choices.as_ref().map(|c| {
+                c.iter()
+                    .enumerate()
+                    .map(|(k, v)| {
+                        let n = |xs: &[f64]| xs.iter().filter(|x| **x == k as f64).count();
+                        (v.clone(), n(&feas), n(&acc))
+                    })
+                    .collect()
+            });
             posterior.push(Posterior {
+                choice_counts,
                 unknown: unk.clone(),
                 prior: abc::summary(&every),
                 feasible: abc::summary(&feas),
@@ -762,6 +783,7 @@ fn posterior_json(p: &Posterior) -> Value {
         "ks": num(p.ks),
         "ks_critical": num(p.ks_critical),
         "moved": p.moved,
+        "choices_counted": p.choice_counts.as_ref().map(|c| c.iter().map(|(v, f, a)| json!({"value": v, "feasible": f, "accepted": a})).collect::<Vec<_>>()),
     })
 }
 

@@ -7,7 +7,9 @@
 //!                                   with `reference.window.cycles` (or `reference.circle.turns`) c:
 //!                                   the samples with (K−1)·D₁ − T/2 ≤ t < K·D₁ − T/2, D₁ the
 //!                                   duration of one cycle, T = `sim.dt_s` — so that cycle 1 is
-//!                                   exactly the one-cycle run's metric (round(D₁/T) samples)
+//!                                   exactly the one-cycle run's metric (round(D₁/T) samples);
+//!                                   absent for a cycle the run did not complete (a fault
+//!                                   before its end)
 //! gain_drift@Nmm                    max over X ∈ {p, i, d} of (max K_X − min K_X) / |K_X(0)| over
 //!                                   level N's steady-state window (the last
 //!                                   `metrics.settle_window_s` of its hold); absent when it failed
@@ -150,14 +152,16 @@ fn contour_cycles(cycles: f64, d1: f64, dt: f64, trace: &Trace, out: &mut BTreeM
     }
     let c = c as usize;
     let t = trace.time();
-    let ok = trace.status == Status::Ok;
     let last = t.last().copied().unwrap_or(f64::NEG_INFINITY);
     let before = |end: f64| t.iter().take_while(|&&tk| tk < end - 0.5 * dt).count();
     for k in 1..=c {
         let (lo, hi) = (before((k - 1) as f64 * d1), before(k as f64 * d1));
-        // A cycle counts only when the run reached its end.
+        // A cycle counts only when the run reached its end: a run that
+        // faults later keeps the cycles before the fault (the simulation
+        // is causal, so they are those of a run that stops there; cycle 1
+        // is the one-cycle run's).
         let whole = last + 1.5 * dt >= k as f64 * d1;
-        let stats = if ok && whole { contour_stats(trace, lo, hi) } else { None };
+        let stats = if whole { contour_stats(trace, lo, hi) } else { None };
         out.insert(format!("cycle_mean_um@{k}"), stats.map(|s| s.0));
         out.insert(format!("cycle_std_um@{k}"), stats.map(|s| s.1));
     }

@@ -562,3 +562,32 @@ fn a_long_hold_reports_its_first_and_last_windows() {
     let (first, last) = (first.expect("held: a first window"), last.expect("held: a last window"));
     assert!(first > 0.0 && (last / first - 1.0).abs() < 0.1, "{first} {last}");
 }
+
+/// A run that faults in a later cycle keeps the cycles it completed: on a
+/// synthetic three-cycle window trace (error 1 µm in cycle 1, 2 µm in
+/// cycle 2) that stops at a fault half way through cycle 3, cycles 1 and 2
+/// are measured and cycle 3 is absent.
+#[test]
+fn a_fault_in_a_later_cycle_keeps_the_cycles_before_it() {
+    let ov: Vec<(String, String)> = [("reference.window.cycles", "3.0"), ("sim.duration_s", "60.0")]
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let s = neuroctl_systems::load("xy-window", &ov).unwrap();
+    let table = s.resolved_table();
+    let dt = neuroctl_sim::overrides::get_number(&table, "sim.dt_s").unwrap();
+    let cycle = 10.0 * neuroctl_sim::overrides::get_number(&table, "reference.window.segment_time_s").unwrap();
+    let mut trace = neuroctl_sim::trace::Trace::new(&[("x_ref", "um"), ("x", "um"), ("y_ref", "um"), ("y", "um")]);
+    let n = (2.5 * cycle / dt).round() as usize;
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let e = if t < cycle - 0.5 * dt { 1.0 } else { 2.0 };
+        trace.push(t, &[100.0 + e, 100.0, 50.0, 50.0]);
+    }
+    trace.status = neuroctl_sim::trace::Status::Fault { reason: "test".into(), t_s: n as f64 * dt, sample: n };
+    let o = super::observe::observe(&s, &trace, &serde_json::json!({}));
+    assert_eq!(o["cycle_mean_um@1"], Some(1.0));
+    assert_eq!(o["cycle_mean_um@2"], Some(2.0));
+    assert_eq!(o["cycle_std_um@2"], Some(0.0));
+    assert_eq!(o["cycle_mean_um@3"], None);
+}

@@ -269,14 +269,20 @@ fn calibration_table(c: &CalibrationResult) -> (PlainTable, String) {
         .posterior
         .iter()
         .map(|p| {
-            let choices =
-                p.unknown.choices.as_ref().map(|v| format!(" (index into {})", v.join(", "))).unwrap_or_default();
+            let counted = |accepted: bool| {
+                p.choice_counts.as_ref().map(|c| {
+                    c.iter()
+                        .map(|(v, f, a)| format!("{v} {}", if accepted { a } else { f }))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
+            };
             vec![
-                format!("{}{choices}", p.unknown.id),
+                p.unknown.id.clone(),
                 p.unknown.keys[0].clone(),
                 p.unknown.dist.clone(),
-                iv(p.feasible),
-                iv(p.posterior),
+                counted(false).unwrap_or_else(|| iv(p.feasible)),
+                counted(true).unwrap_or_else(|| iv(p.posterior)),
                 format!("{:.2} ({:.2})", p.ks, p.ks_critical),
                 if p.moved { "moved".into() } else { "—".into() },
             ]
@@ -563,21 +569,27 @@ pub fn calibration_figures(ledger: &Ledger) -> Vec<Figure> {
 fn calibration_figure(c: &CalibrationResult, smoke: bool) -> Figure {
     let d: Vec<f64> = c.distances.iter().map(|x| x.1).filter(|x| x.is_finite()).map(|x| x.max(1e-3).log10()).collect();
     let inf = c.distances.len() - d.len();
-    let (hx, hy, w) = histogram(&d, 24);
+    let tol = c.def.tolerance.log10();
+    let (lo, hi) = d.iter().fold((tol, tol), |(a, b), x| (a.min(*x), b.max(*x)));
+    let pad = 0.06 * (hi - lo).max(0.5);
+    let (lo, hi) = (lo - pad, hi + pad);
+    let (hx, hy, w) = binned(&d, lo, hi, 30);
     let h = hy.iter().copied().fold(1.0, f64::max);
     let mut panels = vec![Panel {
         title: fit(
             &format!(
-                "(a) distance to the paper's baseline, {} simulated candidates ({inf} at ∞: a target lost or held against the paper)",
+                "(a) distance to the paper's baseline: {} simulated, {inf} at ∞ (a level lost or held against the paper)",
                 c.distances.len()
             ),
             CAPTION_CHARS,
         ),
-        x_label: "log10 distance".into(),
+        x_label: "log10 distance (a candidate stopped early: the stages it ran)".into(),
         y_label: "candidates".into(),
         series: vec![
             Series { label: "candidates".into(), x: hx, y: hy, color: 1, style: Style::Bars(w) },
-            vline(&format!("tolerance {}", c.def.tolerance), c.def.tolerance.log10(), h, 2, Style::Thick),
+            vline(&format!("tolerance {}", c.def.tolerance), tol, h, 2, Style::Thick),
+            reach(lo),
+            reach(hi),
         ],
         equal_aspect: false,
     }];
