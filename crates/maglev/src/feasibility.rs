@@ -3,6 +3,7 @@
 //!
 //! ```text
 //! lift             I_avail = min(σ · U_max, I_max, V_rail / R)  ≥  LIFT_MARGIN · I₀(Y_lift)
+//!                  (a voltage-driven coil: I_avail = min(G_v · U_max, V_rail) / R)
 //!                  I₀(Y) = sqrt(m g / F(Y, 1 A)) (eq. 2, the equilibrium current),
 //!                  Y_lift = max(floor gap, initial gap, largest reference gap)
 //! baseline-stable  ρ(Y_d) < 1: the spectral radius of the sampled loop of the *drawn* rig
@@ -29,7 +30,7 @@
 use neuroctl_core::plants::maglev::Maglev;
 use neuroctl_sim::system::{Bound, Feasibility};
 
-use super::scenario::{MaglevReference, MaglevScenario};
+use super::scenario::{DriveConfig, MaglevReference, MaglevScenario};
 use neuroctl_core::control::pid::PidGains;
 
 /// The lift margin: the available current must be at least this factor
@@ -46,12 +47,21 @@ pub fn lift_gap_mm(s: &MaglevScenario) -> f64 {
     s.plant.floor_mm.max(s.plant.initial_gap_mm).max(reference)
 }
 
-/// The current the rig can drive through the coil (A): min(σ U_max, I_max, V_rail / R).
+/// The steady current the rig can drive through the coil (A):
+/// min(σ U_max, I_max, V_rail / R) behind the current amplifier;
+/// min(G_v U_max, V_rail) / R for a voltage-driven coil (`plant.drive =
+/// "voltage"`: no current loop and no current limit, the coil's own
+/// resistance sets the steady current).
 pub fn available_current_a(s: &MaglevScenario) -> f64 {
     let a = &s.actuator;
-    let rail =
-        if s.plant.coil_resistance_ohm > 0.0 { s.plant.rail_v / s.plant.coil_resistance_ohm } else { f64::INFINITY };
-    (a.amp_gain_a_per_v * a.dac_max_v).min(a.current_max_a).min(rail)
+    let r = s.plant.coil_resistance_ohm;
+    let per_ohm = |v: f64| if r > 0.0 { v / r } else { f64::INFINITY };
+    match s.plant.drive {
+        DriveConfig::CurrentAmplifier => {
+            (a.amp_gain_a_per_v * a.dac_max_v).min(a.current_max_a).min(per_ohm(s.plant.rail_v))
+        }
+        DriveConfig::Voltage => per_ohm((a.voltage_gain(s.plant.rail_v) * a.dac_max_v).min(s.plant.rail_v)),
+    }
 }
 
 /// The rules evaluated on `s` (module docs).
@@ -65,7 +75,11 @@ pub fn rules(s: &MaglevScenario) -> Vec<Feasibility> {
         Feasibility {
             rule: "lift".into(),
             text: format!(
-                "the actuator lifts the ball from {y_lift} mm: min(σ·U_max, I_max, V_rail/R) ≥ {LIFT_MARGIN} × I₀({y_lift} mm) (A), a net upward force of 21 % of the weight"
+                "the actuator lifts the ball from {y_lift} mm: {avail} ≥ {LIFT_MARGIN} × I₀({y_lift} mm) (A), a net upward force of 21 % of the weight",
+                avail = match s.plant.drive {
+                    DriveConfig::CurrentAmplifier => "min(σ·U_max, I_max, V_rail/R)",
+                    DriveConfig::Voltage => "min(G_v·U_max, V_rail)/R",
+                }
             ),
             value: available_current_a(s),
             limit: LIFT_MARGIN * i0,
@@ -147,6 +161,23 @@ mod tests {
         );
         assert_eq!(f.value, rho);
         assert!(rho >= 1.0 && !f.ok(), "{f:?}");
+    }
+
+    /// A voltage-driven coil (`plant.drive = "voltage"`) has no current
+    /// loop and no current limit: its steady current is min(G_v U_max,
+    /// V_rail)/R, 25 V / 2 Ω = 12.5 A by default (G_v = V_rail / U_max),
+    /// whatever the amplifier's limit says; a 3.4 Ω coil gets 7.35 A,
+    /// below 1.1 · I₀(8 mm) = 7.95 A.
+    #[test]
+    fn a_voltage_driven_coil_lifts_by_its_resistance_not_the_current_limit() {
+        let s = load(&[("plant.drive", "\"voltage\""), ("actuator.current_max_a", "5")]);
+        let lift = rule(&rules(&s), "lift").clone();
+        assert!((lift.value - 25.0 / 2.0).abs() < 1e-12, "{lift:?}");
+        assert!(lift.ok() && lift.text.contains("G_v"), "{lift:?}");
+        let s = load(&[("plant.drive", "\"voltage\""), ("plant.coil_resistance_ohm", "3.4")]);
+        let lift = rule(&rules(&s), "lift").clone();
+        assert!((lift.value - 25.0 / 3.4).abs() < 1e-12, "{lift:?}");
+        assert!(!lift.ok(), "{lift:?}");
     }
 
     #[test]
