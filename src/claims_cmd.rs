@@ -34,10 +34,13 @@ fn show_run(defs: &Definitions, what: &str, samples: usize, seed: u64, quick: bo
     let p = defs.select(paper).into_iter().find(|p| p.paper == paper).ok_or_else(bad)?;
     let s = p.claims.studies.iter().find(|s| s.id == study).ok_or_else(bad)?;
     let v = s.variants.iter().find(|v| v.id == variant).ok_or_else(bad)?;
-    if index >= samples {
-        return Err(bad_input(anyhow!("--show-run {what}: index {index} ≥ --samples {samples}")));
+    let candidates = ledger::candidates(p, samples);
+    if index >= candidates {
+        return Err(bad_input(anyhow!(
+            "--show-run {what}: index {index} ≥ {candidates}, the candidates of --samples {samples}"
+        )));
     }
-    let plan = neuroctl_ledger::plan::plan_study(p, s, samples, seed, quick).map_err(|e| bad_input(anyhow!(e)))?;
+    let plan = neuroctl_ledger::plan::plan_study(p, s, candidates, seed, quick).map_err(|e| bad_input(anyhow!(e)))?;
     let ov = plan.overrides(&plan.draws[index], v).map_err(|e| bad_input(anyhow!(e)))?;
     let quote = |x: &str| format!("'{}'", x.replace('\'', "'\\''"));
     let mut cmd = format!("neuroctl run {} --controller {}", s.scenario, v.controller);
@@ -54,29 +57,36 @@ fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
         .map_err(internal)
 }
 
-/// Writes `claims.json`, `draws.json` and (unless `figures` is false)
-/// `figures/claim-*.svg|png` into `dir`.
-pub fn write_ledger(dir: &Path, draws: &Draws, ledger: &Ledger, figures: bool) -> Result<(), Failure> {
+/// Writes `draws.json` and, for a whole ledger, `claims.json` and (unless
+/// `figures` is false) `figures/claim-*.svg|png` and `figures/calibration-*`
+/// into `dir`. A shard (`ledger` none) writes only its draws: its verdicts
+/// need every candidate (`claims-merge`).
+pub fn write_ledger(dir: &Path, draws: &Draws, ledger: Option<&Ledger>, figures: bool) -> Result<(), Failure> {
     crate::outdir::clear(dir, crate::outdir::CLAIMS)
         .with_context(|| format!("cannot clear {}", dir.display()))
         .map_err(internal)?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display())).map_err(internal)?;
-    if figures {
+    if let (true, Some(ledger)) = (figures, ledger) {
         let figs = dir.join("figures");
         std::fs::create_dir_all(&figs)
             .with_context(|| format!("cannot create {}", figs.display()))
             .map_err(internal)?;
-        for f in neuroctl_report::claims::figures(ledger) {
-            let svg = neuroctl_report::figures::render_svg(&f).map_err(|e| internal(anyhow!(e)))?;
+        for f in
+            neuroctl_report::claims::figures(ledger).iter().chain(&neuroctl_report::claims::calibration_figures(ledger))
+        {
+            let svg = neuroctl_report::figures::render_svg(f).map_err(|e| internal(anyhow!(e)))?;
             write_text(&figs.join(format!("{}.svg", f.name)), &svg)?;
-            neuroctl_report::figures::render_png(&f, &figs.join(format!("{}.png", f.name)))
+            neuroctl_report::figures::render_png(f, &figs.join(format!("{}.png", f.name)))
                 .map_err(|e| internal(anyhow!(e)))?;
         }
     }
     let mut d = serde_json::to_string(draws).map_err(internal)?;
     d.push('\n');
     write_text(&dir.join("draws.json"), &d)?;
-    write_text(&dir.join("claims.json"), &ledger.to_json_string())
+    match ledger {
+        Some(l) => write_text(&dir.join("claims.json"), &l.to_json_string()),
+        None => Ok(()),
+    }
 }
 
 /// Loads and checks the built-in definitions (bad data is bad input).
@@ -88,8 +98,8 @@ pub fn definitions() -> Result<Definitions, Failure> {
     Ok(defs)
 }
 
-/// Runs the ledger; returns the draws and the evaluated ledger, or `None`
-/// when interrupted.
+/// Runs the ledger; returns the draws and the evaluated ledger (none for a
+/// shard), or `None` when interrupted.
 #[allow(clippy::too_many_arguments)]
 pub fn run_ledger(
     defs: &Definitions,
@@ -101,7 +111,7 @@ pub fn run_ledger(
     shard: Option<(usize, usize)>,
     threads: usize,
     progress: Option<&crate::progress::Progress>,
-) -> Result<Option<(Draws, Ledger)>, Failure> {
+) -> Result<Option<(Draws, Option<Ledger>)>, Failure> {
     let mut spec = ledger::spec(defs, paper, samples, seed, quick);
     spec.only = only.to_vec();
     let restricted;
@@ -116,9 +126,11 @@ pub fn run_ledger(
     let bar = (progress.is_none() && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new(0);
         b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] claims {bar:30} {pos}/{len} ETA {eta}",
-            )
+            indicatif::ProgressStyle::with_template(if quick {
+                "{spinner} [{elapsed_precise}] claims (smoke) {bar:30} {pos}/{len} ETA {eta}"
+            } else {
+                "{spinner} [{elapsed_precise}] claims {bar:30} {pos}/{len} ETA {eta}"
+            })
             .expect("a valid template"),
         );
         b
@@ -129,7 +141,9 @@ pub fn run_ledger(
             b.set_length(total as u64);
             b.set_position(done as u64);
         }
-        (None, None) if done.is_multiple_of(200) || done == total => eprintln!("[{done}/{total}] claims runs"),
+        (None, None) if done.is_multiple_of(200) || done == total => {
+            eprintln!("{}[{done}/{total}] claims runs", if quick { "smoke: " } else { "" })
+        }
         (None, None) => {}
     })
     .map_err(|e| bad_input(anyhow!(e)))?;
@@ -139,22 +153,92 @@ pub fn run_ledger(
     if cancel.load(std::sync::atomic::Ordering::SeqCst) {
         return Ok(None);
     }
+    if shard.is_some() {
+        return Ok(Some((draws, None)));
+    }
     let ledger = claims::evaluate(defs, &draws).map_err(|e| internal(anyhow!(e)))?;
-    Ok(Some((draws, ledger)))
+    Ok(Some((draws, Some(ledger))))
 }
 
-/// A one-screen summary of the ledger.
+/// A one-screen summary of the ledger: per claim the prior and the
+/// calibrated verdict, effect and interval; per study its feasible draws;
+/// per calibration its acceptance. Every line of a `--quick` ledger starts
+/// with "smoke:" (its verdicts are a smoke test's, not results).
 pub fn print_ledger(ledger: &Ledger) {
-    say!("{:<22} {:>9} {:>30} {:>8}  deciding", "claim", "paper", "ours: median [p05, p95]", "verdict");
-    for c in &ledger.claims {
-        let f = neuroctl_report::claims::fmt_stat;
-        let ours =
-            c.ours.map(|i| format!("{} [{}, {}]", f(i.median), f(i.p05), f(i.p95))).unwrap_or_else(|| "N/A".into());
-        let paper = c.def.paper_value.map(f).unwrap_or_else(|| "—".into());
-        let deciding =
-            c.deciding.iter().map(|d| format!("{} ({:+.2})", d.unknown, d.effect)).collect::<Vec<_>>().join(", ");
-        say!("{:<22} {:>9} {:>30} {:>8}  {}", c.def.id, paper, ours, c.verdict.as_str(), deciding);
+    for line in ledger_lines(ledger) {
+        say!("{line}");
     }
+}
+
+/// The lines of [`print_ledger`].
+pub fn ledger_lines(ledger: &Ledger) -> Vec<String> {
+    use neuroctl_ledger::evaluate::Judgement;
+    let f = neuroctl_report::claims::fmt_stat;
+    let smoke = if ledger.spec.quick { "smoke: " } else { "" };
+    let mut out = Vec::new();
+    let cell = |j: Option<&Judgement>| match j {
+        Some(j) => {
+            let iv =
+                j.ours.map(|i| format!("{} [{}, {}]", f(i.median), f(i.p05), f(i.p95))).unwrap_or_else(|| "N/A".into());
+            format!("{:<13} {:<10} {:>28} n={:<3}", j.verdict.as_str(), j.effect.as_str(), iv, j.counts.compared)
+        }
+        None => format!("{:<13} {:<10} {:>28} {:<5}", "—", "", "", ""),
+    };
+    out.push(format!(
+        "{smoke}{:<22} {:>9}  {:<60}  {}",
+        "claim",
+        "paper",
+        "prior: verdict, effect, median [p05, p95], compared",
+        "calibrated: verdict, effect, median [p05, p95], compared"
+    ));
+    for c in &ledger.claims {
+        let paper = c.def.paper_value.map(f).unwrap_or_else(|| "—".into());
+        let target = if c.calibration_target { " (target)" } else { "" };
+        out.push(format!(
+            "{smoke}{:<22} {:>9}  {:<60}  {}{target}",
+            c.def.id,
+            paper,
+            cell(Some(&c.prior)),
+            cell(c.calibrated.as_ref())
+        ));
+    }
+    for s in &ledger.studies {
+        let inf: Vec<String> = s.prior.infeasible.iter().map(|(r, n)| format!("{r} {n}")).collect();
+        out.push(format!(
+            "{smoke}study {}/{}: {} feasible of {} drawn{}; {} of {} candidates feasible",
+            s.paper,
+            s.id,
+            s.prior.feasible,
+            s.prior.draws,
+            if inf.is_empty() { String::new() } else { format!(" (infeasible: {})", inf.join(", ")) },
+            s.pool.feasible,
+            s.pool.draws
+        ));
+    }
+    for c in &ledger.calibrations {
+        let moved: Vec<&str> = c.posterior.iter().filter(|p| p.moved).map(|p| p.unknown.id.as_str()).collect();
+        out.push(format!(
+            "{smoke}calibration {} (paper {}): {} accepted of {} simulated ({:.1} %), ESS {:.0}{}; moved: {}",
+            c.def.id,
+            c.paper,
+            c.accepted.len(),
+            c.simulated,
+            100.0 * c.acceptance_rate,
+            c.ess,
+            if c.untestable {
+                format!(", fewer than {}: calibrated verdicts untestable", c.def.min_accepted)
+            } else {
+                String::new()
+            },
+            if moved.is_empty() { "none".to_string() } else { moved.join(", ") }
+        ));
+        if c.untestable {
+            for k in &c.closest {
+                out.push(format!("{smoke}  closest candidate {}: distance {}", k.index, f(k.distance)));
+            }
+        }
+    }
+    out
 }
 
 pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
@@ -175,18 +259,27 @@ pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
         eprintln!("interrupted: no ledger written");
         return Ok(130);
     };
-    write_ledger(&a.out, &draws, &ledger, shard.is_none())?;
-    print_ledger(&ledger);
+    write_ledger(&a.out, &draws, ledger.as_ref(), shard.is_none())?;
     let runs: usize = draws.studies.iter().map(|s| s.draws.iter().map(|d| d.runs.len()).sum::<usize>()).sum();
-    say!(
-        "{} claims, {} draws per study{}, {runs} runs; wrote {}/claims.json, draws.json{}; wall time {:.2} s",
-        ledger.claims.len(),
-        samples,
-        draws.shard.as_ref().map(|s| format!(" (shard {s})")).unwrap_or_default(),
-        a.out.display(),
-        if shard.is_none() { ", figures/" } else { "" },
-        started.elapsed().as_secs_f64()
-    );
+    let smoke = if a.quick { "smoke: " } else { "" };
+    match &ledger {
+        Some(ledger) => {
+            print_ledger(ledger);
+            say!(
+                "{smoke}{} claims, {} draws per study, {runs} runs; wrote {}/claims.json, draws.json, figures/; wall time {:.2} s",
+                ledger.claims.len(),
+                samples,
+                a.out.display(),
+                started.elapsed().as_secs_f64()
+            );
+        }
+        None => say!(
+            "{smoke}shard {}: {runs} runs; wrote {}/draws.json (`neuroctl claims-merge` joins the shards into the ledger); wall time {:.2} s",
+            draws.shard.as_deref().unwrap_or(""),
+            a.out.display(),
+            started.elapsed().as_secs_f64()
+        ),
+    }
     Ok(0)
 }
 
@@ -199,6 +292,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u8, Failure> {
             .map_err(|e| bad_input(anyhow!("{}: not a claims draws.json ({e})", p.display())))?;
         parts.push(part);
     }
+    let parts_for_rerun = parts.clone();
     let merged = claims::merge(parts).map_err(|e| bad_input(anyhow!(e)))?;
     let defs = definitions()?;
     if merged.spec.definitions != defs.digests {
@@ -207,9 +301,21 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u8, Failure> {
         )));
     }
     let defs = if merged.spec.only.is_empty() { defs } else { defs.restrict(&merged.spec.only).map_err(bad_input)? };
+    // The shards against their plan (as `sweep --resume` checks its
+    // samples), and one run of each shard re-run bit for bit.
+    claims::verify(&defs, &merged).map_err(|e| bad_input(anyhow!("claims-merge: {e}")))?;
+    for (d, part) in dirs.iter().zip(&parts_for_rerun) {
+        claims::ledger::rerun_first(&defs, part)
+            .map_err(|e| bad_input(anyhow!("claims-merge: {}: {e}", d.display())))?;
+    }
     let ledger = claims::evaluate(&defs, &merged).map_err(|e| internal(anyhow!(e)))?;
-    write_ledger(out, &merged, &ledger, true)?;
+    write_ledger(out, &merged, Some(&ledger), true)?;
     print_ledger(&ledger);
-    say!("merged {} shards into {}/claims.json", dirs.len(), out.display());
+    say!(
+        "{}merged {} shards into {}/claims.json",
+        if merged.spec.quick { "smoke: " } else { "" },
+        dirs.len(),
+        out.display()
+    );
     Ok(0)
 }

@@ -109,7 +109,8 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
         eprintln!("interrupted during the claims ledger; no report written");
         return Ok(130);
     };
-    crate::claims_cmd::write_ledger(&out.join("claims"), &draws, &ledger, false)?;
+    let ledger = ledger.expect("an unsharded ledger is evaluated");
+    crate::claims_cmd::write_ledger(&out.join("claims"), &draws, Some(&ledger), false)?;
     progress.finish(&format!("{} claims, {samples} draws per study", ledger.claims.len()));
 
     // Paper B's Tables 2–3 over designs × seeds, the mechanism and the noise sweep.
@@ -187,7 +188,11 @@ pub fn run(out: &Path, paper: &str, jobs: Option<usize>, quick: bool) -> Result<
 
     // A short summary (the tables are in report.md / report.html).
     let results: Vec<&neuroctl_sim::RunResult> = experiments.iter().map(|e| &e.result).collect();
-    let verdicts: Vec<&str> = ledger.claims.iter().map(|c| c.verdict.as_str()).collect();
+    let verdicts = Verdicts {
+        prior: ledger.claims.iter().map(|c| c.prior.verdict.as_str()).collect(),
+        calibrated: ledger.claims.iter().filter_map(|c| c.calibrated.as_ref()).map(|j| j.verdict.as_str()).collect(),
+        smoke: ledger.spec.quick,
+    };
     for line in summary_lines(&results, &verdicts, report.sections.len() + report.studies.len(), figures, out) {
         say!("{line}");
     }
@@ -210,12 +215,40 @@ impl std::fmt::Display for Figures {
     }
 }
 
+/// The claims' verdicts a reproduce counts in its summary.
+#[derive(Debug, Clone, Default)]
+pub struct Verdicts<'a> {
+    /// Each claim's verdict on the prior's feasible draws.
+    pub prior: Vec<&'a str>,
+    /// The verdicts of the claims judged again on a calibration's accepted draws.
+    pub calibrated: Vec<&'a str>,
+    /// A `--quick` ledger: a smoke test, its verdicts are not results.
+    pub smoke: bool,
+}
+
+/// "3 holds, 1 fails" in first-seen order, or "none".
+fn count_words(words: &[&str]) -> String {
+    let mut counts: Vec<(&str, usize)> = Vec::new();
+    for v in words {
+        match counts.iter_mut().find(|(k, _)| k == v) {
+            Some((_, n)) => *n += 1,
+            None => counts.push((v, 1)),
+        }
+    }
+    let counted: Vec<String> = counts.iter().map(|(v, n)| format!("{n} {v}")).collect();
+    if counted.is_empty() {
+        "none".to_string()
+    } else {
+        counted.join(", ")
+    }
+}
+
 /// The terminal summary of a reproduce: the experiments with every faulted
 /// one named (scenario, controller, reason), the claims' verdicts counted,
 /// where the tables and figures are, and what was written.
 pub fn summary_lines(
     results: &[&neuroctl_sim::RunResult],
-    verdicts: &[&str],
+    verdicts: &Verdicts<'_>,
     tables: usize,
     figures: Figures,
     out: &Path,
@@ -236,18 +269,16 @@ pub fn summary_lines(
             r.fault.as_deref().unwrap_or("fault")
         ));
     }
-    let mut counts: Vec<(&str, usize)> = Vec::new();
-    for v in verdicts {
-        match counts.iter_mut().find(|(k, _)| k == v) {
-            Some((_, n)) => *n += 1,
-            None => counts.push((v, 1)),
-        }
-    }
-    let counted: Vec<String> = counts.iter().map(|(v, n)| format!("{n} {v}")).collect();
+    let calibrated = if verdicts.calibrated.is_empty() {
+        String::new()
+    } else {
+        format!("; calibrated on the papers' baselines: {}", count_words(&verdicts.calibrated))
+    };
     lines.push(format!(
-        "{} claims: {} (the ledger: {}/claims/claims.json, `neuroctl claims` prints it)",
-        verdicts.len(),
-        if counted.is_empty() { "none".to_string() } else { counted.join(", ") },
+        "{}{} claims: {}{calibrated} (the ledger: {}/claims/claims.json, `neuroctl claims` prints it)",
+        if verdicts.smoke { "smoke: " } else { "" },
+        verdicts.prior.len(),
+        count_words(&verdicts.prior),
         out.display()
     ));
     lines.push(format!(
@@ -311,18 +342,28 @@ mod tests {
         let ok = result("xy-circle", "rrnn-smc", None);
         let bad = result("xy-window-heavy", "rnn", Some("y actuator saturated for longer than 1 s at t = 4.193 s"));
         let figures = Figures { total: 46, of_claims: 23 };
-        let lines = summary_lines(&[&ok, &bad], &["holds", "fails", "holds"], 7, figures, Path::new("out"));
+        let verdicts =
+            Verdicts { prior: vec!["holds", "fails", "holds"], calibrated: vec!["untestable"], smoke: false };
+        let lines = summary_lines(&[&ok, &bad], &verdicts, 7, figures, Path::new("out"));
         assert_eq!(lines[0], "2 experiments, 1 faulted:");
         assert_eq!(
             lines[1],
             "  xy-window-heavy with rnn (seed 1): y actuator saturated for longer than 1 s at t = 4.193 s"
         );
         assert!(!lines.iter().any(|l| l.contains("xy-circle")), "a run that did not fault is not listed: {lines:?}");
-        assert!(lines[2].starts_with("3 claims: 2 holds, 1 fails"), "{}", lines[2]);
+        assert!(
+            lines[2].starts_with("3 claims: 2 holds, 1 fails; calibrated on the papers' baselines: 1 untestable"),
+            "{}",
+            lines[2]
+        );
         assert!(lines.iter().any(|l| l.contains("46 figures (23 of the claims)")), "{lines:?}");
         // Short: a line per faulted run, four more.
         assert_eq!(lines.len(), 5);
-        let none = summary_lines(&[&ok], &[], 0, figures, Path::new("out"));
+        // A --quick ledger's verdicts are a smoke test's.
+        let smoke = Verdicts { prior: vec!["holds"], calibrated: vec![], smoke: true };
+        let lines = summary_lines(&[&ok], &smoke, 7, figures, Path::new("out"));
+        assert!(lines[1].starts_with("smoke: 1 claims: 1 holds ("), "{}", lines[1]);
+        let none = summary_lines(&[&ok], &Verdicts::default(), 0, figures, Path::new("out"));
         assert_eq!(none[0], "1 experiments, 0 faulted");
     }
 }
