@@ -50,9 +50,11 @@ fn a_system_imports_neither_another_system_nor_the_registry() {
 
 #[test]
 fn the_registry_lists_the_systems_and_nothing_above_it() {
+    // And identification, whose grey-box models it builds from a system's
+    // scenario (`identify SYSTEM`, shared by the CLI and the Python package).
     assert_eq!(
         workspace_deps("crates/systems"),
-        set(&["neuroctl-core", "neuroctl-sim", "neuroctl-maglev", "neuroctl-xy"])
+        set(&["neuroctl-core", "neuroctl-sim", "neuroctl-maglev", "neuroctl-xy", "neuroctl-identify"])
     );
     // The ledger, the report and the runner sit side by side above it.
     for (above, not) in [

@@ -18,6 +18,13 @@ Experiments::
     r.status, r.metrics["ss_max_sq_err_mm2"], r.t, r.trace["gap_mm"]
     s = neuroctl.sweep("maglev-sine-1hz", "pid", vary=["plant.mass_kg=scale:0.8:1.2"], samples=20)
 
+From a recording to a model (``neuroctl identify``)::
+
+    m = neuroctl.identify("maglev", "rec/trace.csv", columns="t=t_s,u=dac_v,y=gap_measured_mm",
+                          window=(1, 8), out="id")
+    m.estimates["force_constant"], m.intervals["force_constant"], m.fit_percent
+    neuroctl.design(m.scenario_path); neuroctl.run(m.scenario_path, "rbf-pid")
+
 Steppable objects (close the loop in Python): ``SelfTuningPid``, ``RrnnSmc``,
 ``MaglevPlant``, ``XyTable``, ``MaglevRig``, ``XyRig``; the sensor polynomial
 ``gap_mm_from_volts``.
@@ -34,6 +41,7 @@ raises ``RigFault``.
 from __future__ import annotations
 
 import operator
+import os
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -50,6 +58,7 @@ from ._neuroctl import (
     __version__,
     controllers,
     describe,
+    design,
     gap_mm_from_volts,
     scenarios,
     show,
@@ -60,6 +69,7 @@ from ._neuroctl import (
 __all__ = [
     "MaglevPlant",
     "MaglevRig",
+    "Identification",
     "RigFault",
     "RrnnSmc",
     "RunResult",
@@ -71,7 +81,9 @@ __all__ = [
     "__version__",
     "controllers",
     "describe",
+    "design",
     "gap_mm_from_volts",
+    "identify",
     "run",
     "scenarios",
     "show",
@@ -294,3 +306,165 @@ def sweep(
         raise TypeError(f"`grid` must be a bool, got {type(grid).__name__}")
     doc, table = _neuroctl.sweep(scenario, controller, vary, samples, grid, set, seed, jobs)
     return SweepResult(doc, table)
+
+
+class Identification:
+    """An identification: the ``identify.json`` content as Python objects.
+
+    Attributes:
+        system, base (the base scenario), model (``maglev``, ``xy-axis``,
+        ``arx``, ``oe``), structure, criterion, predictor, dt_s;
+        parameters (one dict per fitted parameter: name, unit, initial,
+        value, std_error, ci95, identifiable, warning);
+        estimates, std_errors, intervals (name → (low, high), 95 %),
+        identifiable (name → bool), fitted (the names, in the order of
+        the correlation matrix), correlation (NumPy array);
+        warnings, notes (lists of str); outputs (per output: fit_percent,
+        whiteness and cross-correlation tests, noise_std);
+        fit_percent (column → NRMSE fit % on the validation data);
+        scenario (identified.toml's text; None for a black-box model);
+        scenario_path, json_path (the files written into ``out``, else None);
+        traces (the validation data: ``t_s`` and per output ``measured``
+        and ``model``, NumPy arrays in SI units).
+    """
+
+    __slots__ = (
+        "system", "base", "model", "structure", "criterion", "predictor", "dt_s", "parameters",
+        "estimates", "std_errors", "intervals", "identifiable", "fitted", "correlation", "warnings",
+        "notes", "outputs", "fit_percent", "scenario", "scenario_path", "json_path", "traces", "_doc",
+    )
+
+    def __init__(self, raw: Dict[str, Any]) -> None:
+        doc = raw["doc"]
+        self._doc = doc
+        self.system: str = raw["system"]
+        self.base: str = raw["base"]
+        self.model: str = doc["model"]
+        self.structure: str = doc["structure"]
+        self.criterion: str = doc["criterion"]
+        self.predictor: str = doc["predictor"]
+        self.dt_s: float = doc["dt_s"]
+        self.parameters: List[Dict[str, Any]] = doc["parameters"]
+        self.fitted: List[str] = [p["name"] for p in self.parameters]
+        self.estimates: Dict[str, float] = {p["name"]: p["value"] for p in self.parameters}
+        self.std_errors: Dict[str, float] = {p["name"]: p["std_error"] for p in self.parameters}
+        self.intervals: Dict[str, Tuple[float, float]] = {p["name"]: tuple(p["ci95"]) for p in self.parameters}
+        self.identifiable: Dict[str, bool] = {p["name"]: p["identifiable"] for p in self.parameters}
+        n = len(self.parameters)
+        self.correlation: np.ndarray = np.asarray(doc["correlation"], dtype=np.float64).reshape(n, n)
+        self.warnings: List[str] = doc["warnings"]
+        self.notes: List[str] = doc["notes"]
+        self.outputs: List[Dict[str, Any]] = doc["outputs"]
+        self.fit_percent: Dict[str, float] = {o["column"]: o["fit_percent"] for o in self.outputs}
+        self.scenario: Optional[str] = raw["scenario"]
+        self.scenario_path: Optional[str] = raw["files"].get("scenario")
+        self.json_path: Optional[str] = raw["files"].get("json")
+        self.traces: Dict[str, Any] = raw["traces"]
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The ``identify.json`` document."""
+        return self._doc
+
+    def __repr__(self) -> str:
+        est = ", ".join(f"{k}={v:.6g}" for k, v in self.estimates.items())
+        fit = ", ".join(f"{k}: {v:.1f} %" for k, v in self.fit_percent.items())
+        return f"Identification({self.model!r}, {est}; validation fit {fit}; warnings={len(self.warnings)})"
+
+
+def _role_map(name: str, value: Any) -> Optional[str]:
+    """A ``role=...`` list given as the CLI's string or as a dict."""
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            if not isinstance(k, str) or not isinstance(v, str):
+                raise TypeError(f"{name}: expected {{role: str}}, got {type(k).__name__}: {type(v).__name__}")
+        return ",".join(f"{k}={v}" for k, v in value.items())
+    raise TypeError(f"{name}: expected a str or a dict, got {type(value).__name__}")
+
+
+def identify(
+    system: str,
+    data: Union[str, "os.PathLike[str]"],
+    columns: Union[str, Mapping[str, str]],
+    *,
+    out: Union[str, "os.PathLike[str]", None] = None,
+    base: Optional[str] = None,
+    set: Overrides = None,
+    model: str = "grey",
+    fit: Union[str, Sequence[str], None] = None,
+    criterion: str = "prediction",
+    validate_fraction: float = 0.3,
+    dt_s: Optional[float] = None,
+    window: Union[str, Tuple[float, float], None] = None,
+    detrend: Optional[str] = None,
+    units: Union[str, Mapping[str, str], None] = None,
+    drive: Optional[str] = None,
+    axis: str = "x",
+) -> Identification:
+    """Fits a model of a rig to a recording, as ``neuroctl identify`` does
+    (the same code, numbers and one-line errors; docs/identification.md).
+
+    Args:
+        system: ``maglev`` or ``xy-table``.
+        data: the recording, a CSV file with a header.
+        columns: ``"t=t_s,u=dac_v,y=gap_measured_mm"`` or
+            ``{"t": "t_s", "u": "dac_v", "y": "gap_measured_mm"}``; roles
+            t, u, y, i (a maglev's coil current), load (an axis' known
+            torque); ``column:unit`` gives a unit.
+        out: a directory to write ``identify.json`` and, for a grey-box
+            model, ``identified.toml`` into (``scenario_path``; the CLI's
+            figure is not drawn).
+        base: the scenario the initial values come from and
+            identified.toml builds on (default maglev-sine-1hz, xy-circle).
+        set: overrides of the base scenario (as ``run``'s).
+        model: ``grey`` (the system's physical model), ``arx:NA,NB,NK``
+            or ``oe:NB,NF,NK``.
+        fit: the parameters to fit, ``"a,b"`` or a list (default: maglev
+            force_constant, plus coil_inductance_h and coil_resistance_ohm
+            when voltage-driven; X-Y kt_nm_per_a, inertia_kg_m2,
+            damping_nm_s_per_rad).
+        criterion: ``prediction`` (default) or ``simulation``.
+        validate_fraction: the last fraction of the window held out.
+        dt_s: the sample time if the data have no time column.
+        window: ``"START:END"`` or ``(start, end)`` in seconds.
+        detrend: ``none``, ``mean`` or ``linear`` (black-box models).
+        units: ``"y=mm,i=mA"`` or a dict (else from the column names).
+        drive: maglev ``current-amplifier`` or ``voltage`` (default the base's).
+        axis: xy-table: ``x`` or ``y``.
+
+    The GIL is released while the fit runs.
+
+    Raises:
+        ValueError: bad data (the message names the row and the column), a
+            bad option, a base scenario that does not load — the CLI's line.
+        TypeError: an argument of the wrong Python type.
+    """
+    data = os.fspath(data)
+    if out is not None:
+        out = os.fspath(out)
+    columns = _role_map("columns", columns)
+    units = _role_map("units", units)
+    if isinstance(fit, str):
+        fit = [f.strip() for f in fit.split(",") if f.strip()]
+    elif fit is not None:
+        fit = list(fit)
+        for f in fit:
+            if not isinstance(f, str):
+                raise TypeError(f"fit: expected parameter names (str), got {type(f).__name__}")
+    if window is not None and not isinstance(window, str):
+        try:
+            start, end = window
+        except (TypeError, ValueError):
+            raise TypeError(f"window: expected \"START:END\" or (start, end), got {window!r}") from None
+        for v in (start, end):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise TypeError(f"window: expected numbers (s), got {type(v).__name__}")
+        # An int as written (the provenance keeps the window as given), a
+        # float by its shortest round-trip text.
+        window = ":".join(repr(v) if isinstance(v, int) else repr(float(v)) for v in (start, end))
+    if isinstance(validate_fraction, bool):
+        raise TypeError("validate_fraction: expected a number, got bool")
+    raw = _neuroctl.identify(system, data, columns, out, base, set, model, fit, criterion,
+                             validate_fraction, dt_s, window, detrend, units, drive, axis)
+    return Identification(raw)

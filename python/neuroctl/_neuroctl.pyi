@@ -47,6 +47,29 @@ def sweep(
 ) -> Tuple[Dict[str, Any], Dict[str, Any]]:
     """The raw sweep (use `neuroctl.sweep`, which wraps it in a `SweepResult`)."""
 
+def identify(
+    system: str,
+    data: str,
+    columns: str,
+    out: Optional[str],
+    base: Optional[str],
+    set: Overrides,
+    model: str,
+    fit: Optional[List[str]],
+    criterion: str,
+    validate_fraction: float,
+    dt_s: Optional[float],
+    window: Optional[str],
+    detrend: Optional[str],
+    units: Optional[str],
+    drive: Optional[str],
+    axis: str,
+) -> Dict[str, Any]:
+    """The raw identification (use `neuroctl.identify`, which wraps it in an `Identification`)."""
+
+def design(scenario: str, set: Overrides = None, report: bool = False) -> Any:
+    """`neuroctl design --json` as Python objects, or with `report=True` the text `neuroctl design` prints."""
+
 def gap_mm_from_volts(v: float) -> float:
     """Gap (mm) from the sensor voltage: paper B's calibration polynomial, eq. (42)."""
 

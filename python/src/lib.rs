@@ -1,9 +1,9 @@
 //! `neuroctl._neuroctl`: the compiled module behind the Python package
 //! `neuroctl` (python/neuroctl/__init__.py). A thin binding over
 //! neuroctl-core, neuroctl-sim and the systems (neuroctl-maglev,
-//! neuroctl-xy, neuroctl-systems): the CLI's `list`, `show`, `run` and
-//! `sweep` as functions; the controllers, plants and rigs as steppable
-//! objects. Conversions live in [`convert`], the one Rust error → Python
+//! neuroctl-xy, neuroctl-systems): the CLI's `list`, `show`, `run`,
+//! `sweep`, `design` and `identify` as functions; the controllers, plants
+//! and rigs as steppable objects. Conversions live in [`convert`], the one Rust error → Python
 //! exception mapping in [`errors`]. Long calls (loading, runs, sweeps)
 //! release the GIL; no panic reaches Python.
 #![deny(missing_docs)]
@@ -14,6 +14,7 @@ mod api;
 mod control;
 mod convert;
 mod errors;
+mod identify;
 mod plants;
 mod rigs;
 
@@ -27,6 +28,8 @@ fn _neuroctl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(api::describe, m)?)?;
     m.add_function(wrap_pyfunction!(api::run, m)?)?;
     m.add_function(wrap_pyfunction!(api::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::design, m)?)?;
     m.add_function(wrap_pyfunction!(api::gap_mm_from_volts, m)?)?;
     m.add_function(wrap_pyfunction!(api::volts_from_gap_mm, m)?)?;
     m.add_class::<control::PySelfTuningPid>()?;

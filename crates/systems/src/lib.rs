@@ -22,6 +22,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod identify;
 
 /// The README's Rust examples, compiled and run as doctests.
 #[cfg(doctest)]
