@@ -1,7 +1,9 @@
-//! `neuroctl identify`: from a recording to identify.json, a figure and an
-//! identified.toml that `show`, `design` and `run` accept; bad data
-//! rejected with one line naming the row and the column; a voltage-driven
-//! maglev scenario designed and run with pid and rbf-pid.
+//! `neuroctl identify`: bad data rejected with one line naming the row and
+//! the column; the simulation criterion refused on the unstable ball; a
+//! voltage-driven maglev scenario designed and run with pid and rbf-pid.
+//! The end-to-end flow (a recording to identify.json, a figure and an
+//! identified.toml that `show`, `design` and `run` accept) is the README's
+//! worked example, run as printed by tests/readme_example.rs.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -47,57 +49,6 @@ fn recording(dir: &Path) -> PathBuf {
         s(&rec),
     ]));
     rec.join("trace.csv")
-}
-
-#[test]
-fn identify_writes_its_result_figure_and_a_scenario_that_show_design_and_run_accept() {
-    let d = tmp("flow");
-    let data = recording(&d);
-    let out = d.join("id");
-    ok(&neuroctl(&[
-        "identify",
-        "maglev",
-        "--data",
-        s(&data),
-        "--columns",
-        "t=t_s,u=dac_v,y=gap_measured_mm",
-        "--window",
-        "1:4",
-        "--out",
-        s(&out),
-    ]));
-    for f in ["identify.json", "identified.toml", "identify.svg", "identify.png"] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("identify.json")).unwrap()).unwrap();
-    let k = &v["parameters"][0];
-    assert_eq!(k["name"], "force_constant");
-    let (lo, hi) = (k["ci95"][0].as_f64().unwrap(), k["ci95"][1].as_f64().unwrap());
-    // The scenario's own value is the truth of this recording.
-    assert!(lo <= 9e-6 && 9e-6 <= hi, "{lo} … {hi}");
-    assert!(v["outputs"][0]["fit_percent"].as_f64().unwrap() >= 90.0);
-    assert_eq!(v["criterion"], "prediction");
-    assert!(v["provenance"]["data_fnv1a64"].as_str().unwrap().len() == 16);
-    let toml = std::fs::read_to_string(out.join("identified.toml")).unwrap();
-    assert!(toml.starts_with("# Identified by `neuroctl identify`"));
-    assert!(toml.contains("# force_constant = ") && toml.contains("(95 %: "));
-    assert!(toml.contains("plant = \"scenario\""));
-    let id = out.join("identified.toml");
-    ok(&neuroctl(&["show", s(&id)]));
-    ok(&neuroctl(&["design", s(&id)]));
-    ok(&neuroctl(&[
-        "run",
-        s(&id),
-        "--controller",
-        "pid",
-        "--set",
-        "sim.duration_s=4.0",
-        "--set",
-        "metrics.settle_s=1.0",
-        "--out",
-        s(&d.join("run")),
-    ]));
 }
 
 #[test]

@@ -440,3 +440,46 @@ fn xy_scenario(base: &str, s: &XyScenario, axis: &str, id: &Identification) -> R
     }
     toml::to_string(&doc).map_err(internal)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_fold_into_the_column_map_and_bad_ones_name_the_role() {
+        assert_eq!(with_units("t=t_s,y=gap", Some("y=mm")).unwrap(), "t=t_s,y=gap:mm");
+        assert_eq!(with_units("t=t_s,y=gap:m", Some(" y = mm ")).unwrap(), "t=t_s,y=gap:mm");
+        assert_eq!(with_units("t=t_s,y=gap", None).unwrap(), "t=t_s,y=gap");
+        let e = with_units("t=t_s,y=gap", Some("i=mA")).unwrap_err();
+        assert_eq!(e, Error::BadInput("--units: role `i` is not in --columns".into()));
+        assert!(matches!(with_units("t=t_s", Some("mm")), Err(Error::BadInput(m)) if m.contains("`mm`")));
+    }
+
+    #[test]
+    fn systems_fit_lists_and_bases_follow_the_cli() {
+        assert_eq!(system_name("xy").unwrap(), "xy-table");
+        assert_eq!(system_name("maglev").unwrap(), "maglev");
+        assert!(matches!(system_name("ball"), Err(Error::BadInput(m)) if m.contains("`ball`")));
+        assert_eq!(parse_fit(" a, ,b "), vec!["a".to_string(), "b".to_string()]);
+        assert_eq!(default_base("xy-table"), "xy-circle");
+        assert_eq!(default_base("maglev"), "maglev-sine-1hz");
+        assert_eq!(default_fit("maglev", Drive::CurrentAmplifier), ["force_constant"]);
+        assert_eq!(default_fit("maglev", Drive::Voltage).len(), 3);
+    }
+
+    #[test]
+    fn a_missing_file_and_a_wrong_base_are_bad_input() {
+        let r = Request::new("maglev", "/nonexistent/rec.csv", "t=t_s,u=dac_v,y=gap_mm");
+        assert!(matches!(identify(&r), Err(Error::BadInput(m)) if m.contains("/nonexistent/rec.csv")));
+        let dir = std::env::temp_dir().join(format!("neuroctl-systems-identify-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let data = dir.join("rec.csv");
+        std::fs::write(&data, "t_s,dac_v,gap_mm\n0,1,4\n0.001,2,4\n").unwrap();
+        let r = Request { base: Some("xy-circle".into()), ..Request::new("maglev", &data, "t=t_s,u=dac_v,y=gap_mm") };
+        assert_eq!(
+            identify(&r).unwrap_err(),
+            Error::BadInput("--base xy-circle is a xy-table scenario, not maglev".into())
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
