@@ -76,6 +76,7 @@ __all__ = [
     "Result",
     "SelfTuningPid",
     "SweepResult",
+    "Trace",
     "XyRig",
     "XyTable",
     "__version__",
@@ -112,6 +113,24 @@ def _integer(name: str, value: Any, lo: int, hi: int) -> int:
     return v
 
 
+class Trace(dict):
+    """A run's trace: ``{header: numpy array}``, keyed by the CSV headers
+    (``t_s``, ``gap_mm``). A missing key raises a ``KeyError`` that lists the
+    columns and, for a signal name (``gap``), names its header (``gap_mm``)."""
+
+    __slots__ = ("_columns",)
+
+    def __init__(self, data: Dict[str, np.ndarray], columns: List[Tuple[str, str, str]]) -> None:
+        super().__init__(data)
+        self._columns = columns
+
+    def __missing__(self, key: Any) -> np.ndarray:
+        headers = [h for h, _, _ in self._columns]
+        named = [h for h, n, _ in self._columns if n == key]
+        hint = f" (the signal {key!r} is the column {named[0]!r})" if named else ""
+        raise KeyError(f"no column {key!r}{hint}; columns: {', '.join(headers)}")
+
+
 class RunResult:
     """One run: the ``result.json`` content plus the trace.
 
@@ -132,8 +151,8 @@ class RunResult:
         self.status: str = raw["status"]
         self.fault: Optional[str] = raw["fault"]
         self.metrics: Dict[str, Any] = raw["metrics"]
-        self.trace: Dict[str, np.ndarray] = raw["trace"]
         self.columns: List[Tuple[str, str, str]] = [tuple(c) for c in raw["columns"]]
+        self.trace: Trace = Trace(raw["trace"], self.columns)
 
     @property
     def t(self) -> np.ndarray:
@@ -223,7 +242,9 @@ class SweepResult:
         overrides, sizes), samples (one dict per sample: index, params,
         status, reason, metrics), summary (per-metric count, min, median,
         p95, max; fault and failed fractions), table (the ``sweep.csv``
-        columns: index, varied keys, status, flattened metrics; NumPy arrays).
+        columns: index, varied keys, status, failure (what the sample lost,
+        e.g. ``limit-cycle@3mm``; empty when nothing), flattened metrics;
+        NumPy arrays).
     """
 
     __slots__ = ("scenario", "controller", "seed", "spec", "samples", "summary", "table", "_doc")
@@ -237,7 +258,8 @@ class SweepResult:
         self.samples: List[Dict[str, Any]] = doc["samples"]
         self.summary: Dict[str, Any] = doc["summary"]
         self.table: Dict[str, np.ndarray] = {
-            k: (np.asarray(v) if k != "status" else np.asarray(v, dtype=object)) for k, v in table.items()
+            k: (np.asarray(v, dtype=object) if k in ("status", "failure") else np.asarray(v))
+            for k, v in table.items()
         }
 
     def to_dict(self) -> Dict[str, Any]:
