@@ -439,12 +439,22 @@ pub fn binned(values: &[f64], lo: f64, hi: f64, bins: usize) -> (Vec<f64>, Vec<f
 /// Bins of a claim histogram over the panel's x range.
 const CLAIM_BINS: usize = 30;
 
+/// The colours of a claim panel's lines and bars other than the quantiles':
+/// the threshold (black), the prior and calibrated draws (blue, orange), the
+/// paper's value (vermillion).
+const CLAIM_COLORS: [usize; 4] = [0, 1, 5, 2];
+
+/// The prior's p05, median and p95 lines: (label, colour, style), each in
+/// its own colour (green, purple, sky blue) and none in another line's.
+const QUANTILE_LINES: [(&str, usize, Style); 3] =
+    [("p05", 3, Style::Dashed), ("median", 4, Style::Thick), ("p95", 6, Style::Dashed)];
+
 fn claim_figure(c: &ClaimResult, smoke: bool) -> Figure {
     let log = matches!(c.def.statistic, Kind::Ratio | Kind::WorstFactor | Kind::GeomeanRatio | Kind::Value);
     let tr = |x: f64| if log { x.log10() } else { x };
     let shown = |v: &f64| v.is_finite() && (!log || *v > 0.0);
     let sets: Vec<(&str, &Judgement, usize)> =
-        [Some(("prior", &c.prior, 1)), c.calibrated.as_ref().map(|j| ("calibrated", j, 5))]
+        [Some(("prior", &c.prior, CLAIM_COLORS[1])), c.calibrated.as_ref().map(|j| ("calibrated", j, CLAIM_COLORS[2]))]
             .into_iter()
             .flatten()
             .collect();
@@ -484,19 +494,17 @@ fn claim_figure(c: &ClaimResult, smoke: bool) -> Figure {
     }
     for (k, t) in threshold.into_iter().enumerate() {
         let label = if k == 0 { format!("threshold {}", c.test.describe()) } else { String::new() };
-        series.push(vline(&label, tr(t), h, 0, Style::Dashed));
+        series.push(vline(&label, tr(t), h, CLAIM_COLORS[0], Style::Dashed));
     }
     if let Some(i) = c.prior.ours {
-        for (label, x, style) in
-            [("p05", i.p05, Style::Dashed), ("median", i.median, Style::Thick), ("p95", i.p95, Style::Dashed)]
-        {
+        for ((label, color, style), x) in QUANTILE_LINES.into_iter().zip([i.p05, i.median, i.p95]) {
             if shown(&x) {
-                series.push(vline(&format!("prior {label} {}", fmt_stat(x)), tr(x), h, 3, style));
+                series.push(vline(&format!("prior {label} {}", fmt_stat(x)), tr(x), h, color, style));
             }
         }
     }
     if let Some(p) = c.def.paper_value.filter(|p| !log || *p > 0.0) {
-        series.push(vline(&format!("paper {}", fmt_stat(p)), tr(p), h, 2, Style::Thick));
+        series.push(vline(&format!("paper {}", fmt_stat(p)), tr(p), h, CLAIM_COLORS[3], Style::Thick));
     }
     series.push(reach(lo));
     series.push(reach(hi));
@@ -679,6 +687,16 @@ mod tests {
         assert_eq!((y, w), (vec![3.0], 0.1));
         let (x, y, _) = histogram(&[0.0, 1.0, 1.0, 2.0], 2);
         assert_eq!((x, y), (vec![0.5, 1.5], vec![1.0, 3.0]));
+    }
+
+    #[test]
+    fn the_quantile_lines_have_colours_of_their_own() {
+        let n = crate::figures::PALETTE.len();
+        let mut seen: Vec<usize> = CLAIM_COLORS.iter().map(|c| c % n).collect();
+        for (label, color, _) in QUANTILE_LINES {
+            assert!(!seen.contains(&(color % n)), "{label}: colour {color} is taken");
+            seen.push(color % n);
+        }
     }
 
     #[test]

@@ -84,14 +84,16 @@ pub struct Figure {
     pub contour_left: bool,
 }
 
-/// Colour-blind-safe palette (Okabe–Ito).
-pub const PALETTE: [RGBColor; 6] = [
+/// Colour-blind-safe palette (Okabe–Ito): black, blue, vermillion, bluish
+/// green, reddish purple, orange, sky blue.
+pub const PALETTE: [RGBColor; 7] = [
     RGBColor(0, 0, 0),
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),
     RGBColor(204, 121, 167),
     RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
 ];
 
 static FONTS: Once = Once::new();
