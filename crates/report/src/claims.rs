@@ -336,19 +336,24 @@ fn calibration_table(c: &CalibrationResult) -> (PlainTable, String) {
 }
 
 fn closest_table(c: &CalibrationResult) -> (PlainTable, String) {
-    let mut columns = vec!["candidate".to_string(), "distance".to_string()];
-    columns.extend(c.def.targets.iter().map(|t| t.reference.clone()));
+    // One row per target and one column per candidate: a study has more
+    // targets (up to 13) than the report has closest candidates (5), and a
+    // column per target ran 3 000 px wide.
+    let mut columns = vec!["target".to_string(), "paper".to_string()];
+    columns.extend(c.closest.iter().map(|k| format!("draw {} (distance {})", k.index, fmt_stat(k.distance))));
     let rows = c
-        .closest
+        .def
+        .targets
         .iter()
-        .map(|k| {
-            let mut r = vec![format!("draw {}", k.index), fmt_stat(k.distance)];
-            r.extend(k.targets.iter().map(|t| {
-                if t.distance.is_nan() {
-                    "not run (stopped earlier)".into()
-                } else {
+        .enumerate()
+        .map(|(i, t)| {
+            let mut r = vec![t.reference.clone(), t.value.map(fmt_stat).unwrap_or_else(|| "lost".into())];
+            r.extend(c.closest.iter().map(|k| match k.targets.get(i) {
+                Some(t) if t.distance.is_nan() => "not run (stopped earlier)".into(),
+                Some(t) => {
                     format!("{} ({})", t.ours.map(fmt_stat).unwrap_or_else(|| "lost".into()), fmt_stat(t.distance))
                 }
+                None => "—".into(),
             }));
             r
         })
@@ -356,7 +361,7 @@ fn closest_table(c: &CalibrationResult) -> (PlainTable, String) {
     (
         PlainTable {
             caption: format!(
-                "Calibration {}: the {} candidates closest to the paper's baseline (ours, and each target's distance)",
+                "Calibration {}: the {} candidates closest to the paper's baseline, one column each (ours, and each target's distance)",
                 c.def.id,
                 c.closest.len()
             ),

@@ -18,7 +18,7 @@ table.cmp tbody th{text-align:left;background:#fafafa;font-weight:500}
 td.paper{color:#555}td.ours{font-weight:600;color:#0b4f8a}
 td.na{color:#b03a2e}table.cmp td.text{text-align:left;font-weight:400;min-width:9rem}
 table.plain td.ours{white-space:nowrap}table.cmp td.verdict{text-align:center;font-weight:700}td.holds{color:#1e7b34;background:#eaf6ec}td.fails{color:#b03a2e;background:#fbecea}td.depends{color:#8a6d00;background:#fff8e1}td.no-difference{color:#355c7d;background:#eef3f8}td.untestable{color:#555;background:#f1f1f1}
-div.ledger table.cmp{font-size:.78rem}div.ledger td.text{min-width:5rem}div.ledger td.ours{white-space:normal}
+div.ledger table.cmp{font-size:.78rem}div.ledger td,div.ledger th{overflow-wrap:anywhere}div.ledger td.text{min-width:5rem}div.ledger td.ours{white-space:normal}
 td .why{display:block;font-weight:400;font-size:.75rem;color:#777}
 tr.ratio th,tr.ratio td{background:#fffbea;font-style:italic}
 figure{margin:1.6rem 0}figure svg{max-width:100%;height:auto;border:1px solid #eee}
@@ -84,7 +84,7 @@ pub fn to_html(r: &Report) -> Result<String, String> {
         h.push_str("</div>\n");
         h.push_str(&format!("<p>{}</p>\n", prose(&l.paragraph)));
         for (t, p) in &l.extra {
-            h.push_str("<div class=\"scroll\">");
+            h.push_str("<div class=\"scroll ledger\">");
             h.push_str(&t.to_html());
             h.push_str("</div>\n");
             h.push_str(&format!("<p>{}</p>\n", prose(p)));
