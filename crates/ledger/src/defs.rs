@@ -157,6 +157,10 @@ pub struct StudyDef {
     /// What it is.
     #[serde(default)]
     pub note: Option<String>,
+    /// At most this many draws in the prior ledger (of the ledger's N, the
+    /// first feasible ones): a costly study judged on fewer draws. Default N.
+    #[serde(default)]
+    pub draws: Option<usize>,
     /// Priors of this study only (drawn after the paper's).
     #[serde(default, rename = "prior")]
     pub priors: Vec<PriorDef>,

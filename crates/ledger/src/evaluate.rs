@@ -307,7 +307,7 @@ pub const EFFECT_RULE: &str = "For a claim with a paper value: consistent when t
 pub const SENSITIVITY_MEASURE: &str = "PRCC: the partial rank correlation coefficient of the statistic with each unknown over the compared draws (average ranks; each rank vector residualized by least squares on the other unknowns' ranks, then Pearson-correlated). Significant when |atanh(PRCC)|·sqrt(n − k − 3) > 1.96. 'deciding' lists the significant unknowns by |PRCC| (at most 3), with the ranges of the unknown (draws binned by its quantiles, at least 8 draws per bin, at most 5 bins; one bin per value for a choice) where the bin's interval holds or fails.";
 
 /// The feasibility rule, as written into `claims.json`.
-pub const FEASIBILITY_RULE: &str = "Every candidate draw's rig (the drawn values that apply to every variant) is checked against the system's feasibility rules before it is simulated (the rules and their texts per study under 'studies'); an infeasible rig is never simulated. The prior ledger of a study takes its first N feasible candidates (rejection; the infeasible ones before them are counted by rule).";
+pub const FEASIBILITY_RULE: &str = "Every candidate draw's rig (the drawn values that apply to every variant) is checked against the system's feasibility rules before it is simulated (the rules and their texts per study under 'studies'); an infeasible rig is never simulated. The prior ledger of a study takes its first N feasible candidates (a costly study with `draws` = n < N: its first n; rejection; the infeasible ones before them are counted by rule).";
 
 /// The calibration rule, as written into `claims.json`.
 pub const CALIBRATION_RULE: &str = "Approximate Bayesian computation by rejection on the paper's baseline numbers only. Target distance: |ln(ours / paper)| / ln(band) for a value (ours lost: ∞); 0 when the paper reports a level lost and ours is lost, ∞ when ours holds it. A candidate's distance is the largest of its targets'; it is accepted when the distance is at most the tolerance (uniform kernel: ESS = the accepted count). Every candidate feasible for the target studies runs the baseline; only accepted ones run the other variants. The calibrated verdicts are judged on the accepted candidates feasible for each study; fewer accepted than min_accepted: untestable, with the closest candidates listed. An unknown 'moved' when the two-sample Kolmogorov–Smirnov D of its accepted against its feasible values exceeds 1.358·sqrt((n + m)/(n m)) (5 %).";
@@ -621,7 +621,7 @@ pub fn evaluate(defs: &Definitions, draws: &Draws) -> Result<Ledger, String> {
         }
         let feasible: Vec<Vec<bool>> =
             recs.iter().map(|r| r.draws.iter().map(DrawRecord::feasible).collect()).collect();
-        let prior = super::ledger::prior_sets(&feasible, draws.spec.samples);
+        let prior = super::ledger::prior_sets(&feasible, &super::ledger::study_sizes(plan, draws.spec.samples));
         for (s, r) in recs.iter().enumerate() {
             let all: Vec<&DrawRecord> = r.draws.iter().collect();
             let (pool_inf, pool_total) = infeasible_counts(&all);

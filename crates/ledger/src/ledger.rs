@@ -283,12 +283,20 @@ fn rule_texts(st: &StudyPlan) -> Vec<RuleText> {
         .unwrap_or_default()
 }
 
-/// The prior set of each study: the first `n` feasible candidates, and the
-/// number of candidates examined to find them (all when fewer are feasible).
-pub fn prior_sets(feasible: &[Vec<bool>], n: usize) -> Vec<(BTreeSet<usize>, usize)> {
+/// The size of each study's prior set: the ledger's `samples`, or the
+/// study's `draws` when smaller.
+pub fn study_sizes(plan: &PaperPlan, samples: usize) -> Vec<usize> {
+    plan.studies.iter().map(|st| st.def.draws.map_or(samples, |d| d.min(samples))).collect()
+}
+
+/// The prior set of each study: the first `n[s]` feasible candidates, and
+/// the number of candidates examined to find them (all when fewer are
+/// feasible).
+pub fn prior_sets(feasible: &[Vec<bool>], sizes: &[usize]) -> Vec<(BTreeSet<usize>, usize)> {
     feasible
         .iter()
-        .map(|f| {
+        .zip(sizes)
+        .map(|(f, &n)| {
             let mut set = BTreeSet::new();
             let mut examined = f.len();
             for (i, ok) in f.iter().enumerate() {
@@ -363,7 +371,7 @@ pub struct Selection {
 impl Selection {
     /// The selection of `plan` from its feasibility.
     pub fn new(plan: &PaperPlan, feasible: Vec<Vec<bool>>, samples: usize) -> Self {
-        let prior = prior_sets(&feasible, samples);
+        let prior = prior_sets(&feasible, &study_sizes(plan, samples));
         let targets = plan.target_variants();
         let calibrated_pool = if plan.calibration().is_some() {
             (0..plan.candidates).filter(|&i| targets.keys().all(|&s| feasible[s][i])).collect()

@@ -591,3 +591,23 @@ fn a_fault_in_a_later_cycle_keeps_the_cycles_before_it() {
     assert_eq!(o["cycle_std_um@2"], Some(0.0));
     assert_eq!(o["cycle_mean_um@3"], None);
 }
+
+/// A study's `draws` caps its prior set: it takes the first `draws` feasible
+/// candidates (the same draws as the uncapped studies' first ones, so the
+/// pairing across studies holds), and the ledger's N when larger.
+#[test]
+fn a_capped_study_takes_the_first_feasible_candidates_up_to_its_draws() {
+    let feasible =
+        vec![vec![true, false, true, true, true, false, true], vec![true, false, true, true, true, false, true]];
+    let sets = ledger::prior_sets(&feasible, &[4, 2]);
+    assert_eq!(sets[0].0.iter().copied().collect::<Vec<_>>(), vec![0, 2, 3, 4]);
+    assert_eq!(sets[0].1, 5, "examined up to the fourth feasible one");
+    assert_eq!(sets[1].0.iter().copied().collect::<Vec<_>>(), vec![0, 2]);
+    assert_eq!(sets[1].1, 3);
+    // Every capped set is the start of the uncapped one.
+    assert!(sets[1].0.is_subset(&sets[0].0));
+    // The built-in capped studies are capped below the default N.
+    let d = Definitions::builtin().unwrap();
+    let capped: Vec<usize> = d.papers.iter().flat_map(|p| &p.claims.studies).filter_map(|s| s.draws).collect();
+    assert!(!capped.is_empty() && capped.iter().all(|&n| n > 0 && n < 64), "{capped:?}");
+}
