@@ -22,6 +22,7 @@ pub struct ClaimsArgs {
     pub quick: bool,
     pub show_run: Option<String>,
     pub claims: Vec<String>,
+    pub plant: Option<PathBuf>,
 }
 
 /// `--show-run PAPER/STUDY/VARIANT/INDEX`: the `neuroctl run` command that
@@ -112,8 +113,27 @@ pub fn run_ledger(
     threads: usize,
     progress: Option<&crate::progress::Progress>,
 ) -> Result<Option<(Draws, Option<Ledger>)>, Failure> {
+    run_ledger_on(defs, paper, samples, seed, quick, only, shard, threads, progress, None)
+}
+
+/// [`run_ledger`] with the provenance of an identified plant recorded in
+/// the spec (`defs` already on that plant: [`neuroctl_ledger::identified`]).
+#[allow(clippy::too_many_arguments)]
+fn run_ledger_on(
+    defs: &Definitions,
+    paper: &str,
+    samples: usize,
+    seed: u64,
+    quick: bool,
+    only: &[String],
+    shard: Option<(usize, usize)>,
+    threads: usize,
+    progress: Option<&crate::progress::Progress>,
+    plant: Option<serde_json::Value>,
+) -> Result<Option<(Draws, Option<Ledger>)>, Failure> {
     let mut spec = ledger::spec(defs, paper, samples, seed, quick);
     spec.only = only.to_vec();
+    spec.plant = plant;
     let restricted;
     let defs = if only.is_empty() {
         defs
@@ -241,6 +261,61 @@ pub fn ledger_lines(ledger: &Ledger) -> Vec<String> {
     out
 }
 
+/// Reads `--plant FILE` and the identify.json beside it, bounded, and
+/// checks them (one-line errors).
+fn read_plant(path: &Path) -> Result<claims::identified::Plant, Failure> {
+    let json = path.with_file_name("identify.json");
+    let read = |p: &Path, max: usize, what: &str| -> Result<String, Failure> {
+        let len = std::fs::metadata(p)
+            .map_err(|e| bad_input(anyhow!("--plant {}: cannot read {} ({e})", path.display(), p.display())))?
+            .len();
+        if len > max as u64 {
+            return Err(bad_input(anyhow!(
+                "--plant {}: {} is {len} bytes, more than {max}: not {what}",
+                path.display(),
+                p.display()
+            )));
+        }
+        std::fs::read_to_string(p)
+            .map_err(|e| bad_input(anyhow!("--plant {}: cannot read {} ({e})", path.display(), p.display())))
+    };
+    let text = read(path, claims::identified::MAX_TOML_BYTES, "an identified.toml")?;
+    let json_text = read(&json, claims::identified::MAX_JSON_BYTES, "an identify.json")?;
+    claims::identified::parse(&path.display().to_string(), &text, &json.display().to_string(), &json_text)
+        .map_err(|e| bad_input(anyhow!(e)))
+}
+
+/// What a ledger on an identified plant says before its verdicts.
+fn plant_lines(plant: &claims::identified::Plant, skipped: &[String]) -> Vec<String> {
+    let mut out = vec![format!(
+        "verdicts on the identified plant {} (FNV-1a {}; {} plant): paper {}'s studies{}; calibration off (its targets are the papers' baseline numbers, the papers' rigs)",
+        plant.file,
+        plant.fnv1a64,
+        plant.system,
+        plant.paper.to_uppercase(),
+        if skipped.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; paper {}'s studies skipped (another system)",
+                skipped.iter().map(|p| p.to_uppercase()).collect::<Vec<_>>().join(", ")
+            )
+        }
+    )];
+    for p in &plant.parameters {
+        out.push(match claims::identified::Plant::dist(p) {
+            Some(d) => format!("  {} ~ {d} truncated to (0, inf) (from {})", p.key, plant.json_file),
+            None => format!(
+                "  {} = {:e} ({}: its prior, if any, as written)",
+                p.key,
+                p.value,
+                if p.fitted { "fitted, not identifiable" } else { "held fixed by the identification" }
+            ),
+        });
+    }
+    out
+}
+
 pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
     let started = Instant::now();
     let threads = crate::args::jobs(a.jobs)?;
@@ -250,11 +325,50 @@ pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
         claims::DEFAULT_SAMPLES
     }))?;
     let shard = a.shard.as_deref().map(neuroctl_sim::sweep::parse_shard).transpose().map_err(bad_input)?;
-    let defs = definitions()?;
+    let mut defs = definitions()?;
+    let mut paper = a.paper.clone();
+    let mut provenance = None;
+    if let Some(path) = &a.plant {
+        if shard.is_some() {
+            return Err(bad_input(anyhow!(
+                "--plant with --shard: not supported (claims-merge re-plans the papers' priors); run the ledger whole"
+            )));
+        }
+        let plant = read_plant(path)?;
+        if a.paper != "all" && a.paper != plant.paper {
+            return Err(bad_input(anyhow!(
+                "--plant {}: a {} plant, paper {}'s studies; --paper {} has none on it",
+                path.display(),
+                plant.system,
+                plant.paper.to_uppercase(),
+                a.paper
+            )));
+        }
+        for c in &a.claims {
+            let of = defs.papers.iter().find(|p| p.claims.claims.iter().any(|x| x.id == *c));
+            if let Some(p) = of.filter(|p| p.paper != plant.paper) {
+                return Err(bad_input(anyhow!(
+                    "--claims {c}: paper {}'s claim, but --plant {} is a {} plant (paper {})",
+                    p.paper.to_uppercase(),
+                    path.display(),
+                    plant.system,
+                    plant.paper.to_uppercase()
+                )));
+            }
+        }
+        let (on, skipped) = plant.apply(&defs).map_err(|e| bad_input(anyhow!(e)))?;
+        for line in plant_lines(&plant, &skipped) {
+            say!("{line}");
+        }
+        provenance = Some(plant.provenance(&skipped));
+        defs = on;
+        paper = plant.paper.clone();
+    }
     if let Some(w) = &a.show_run {
         return show_run(&defs, w, samples, a.seed, a.quick);
     }
-    let Some((draws, ledger)) = run_ledger(&defs, &a.paper, samples, a.seed, a.quick, &a.claims, shard, threads, None)?
+    let Some((draws, ledger)) =
+        run_ledger_on(&defs, &paper, samples, a.seed, a.quick, &a.claims, shard, threads, None, provenance)?
     else {
         eprintln!("interrupted: no ledger written");
         return Ok(130);

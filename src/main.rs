@@ -239,6 +239,12 @@ enum Command {
         /// Only these claims (and the studies they use), e.g. --claims B4,B5.
         #[arg(long, value_delimiter = ',', value_name = "ID,...")]
         claims: Vec<String>,
+        /// Judge the claims on an identified plant: DIR/identified.toml of
+        /// `neuroctl identify` (with its DIR/identify.json). Only the studies
+        /// of its system run; the priors on the identified keys become
+        /// normal(value, standard error); the calibration is off.
+        #[arg(long, value_name = "DIR/identified.toml")]
+        plant: Option<PathBuf>,
     },
     /// Join the draws of sharded `claims` runs and evaluate the ledger.
     ClaimsMerge {
@@ -505,8 +511,19 @@ fn dispatch(cli: Cli) -> Result<u8, Failure> {
         Command::Fmu { controller, out, set, lib, list } => {
             fmu_cmd::run(&controller, out.as_deref(), &set, lib.as_deref(), list)
         }
-        Command::Claims { paper, samples, seed, jobs, shard, out, quick, show_run, claims } => {
-            claims_cmd::run(claims_cmd::ClaimsArgs { paper, samples, seed, jobs, shard, out, quick, show_run, claims })
+        Command::Claims { paper, samples, seed, jobs, shard, out, quick, show_run, claims, plant } => {
+            claims_cmd::run(claims_cmd::ClaimsArgs {
+                paper,
+                samples,
+                seed,
+                jobs,
+                shard,
+                out,
+                quick,
+                show_run,
+                claims,
+                plant,
+            })
         }
         Command::ClaimsMerge { dirs, out } => claims_cmd::merge(&dirs, &out),
         Command::Bench { json, filter } => {

@@ -144,5 +144,27 @@ fn the_readme_worked_example_runs_as_printed_and_says_what_happened() {
         assert_eq!(samples.len(), 20);
         assert!(samples.iter().all(|x| x["status"] == "ok"), "{sweep}");
     }
+    // The ledger on the identified plant: paper B only, no calibration, the
+    // force constant drawn from the identified interval.
+    assert!(out.contains("verdicts on the identified plant id/identified.toml"), "{out}");
+    assert!(out.contains("paper A's studies skipped"), "{out}");
+    let c = json(&dir.join("ledger/claims.json"));
+    assert_eq!(c["paper"], "b");
+    assert_eq!(c["calibrations"].as_array().unwrap().len(), 0);
+    assert_eq!(c["plant"]["fnv1a64"].as_str().unwrap().len(), 16);
+    let se = k["std_error"].as_f64().unwrap();
+    let value = k["value"].as_f64().unwrap();
+    let d = json(&dir.join("ledger/draws.json"));
+    for s in d["studies"].as_array().unwrap() {
+        assert!(s["id"].as_str().is_some() && s["scenario"].as_str().unwrap().starts_with("maglev"));
+        let u = s["unknowns"].as_array().unwrap().iter().position(|u| u["keys"][0] == "plant.force_constant").unwrap();
+        for x in s["draws"].as_array().unwrap() {
+            let v = x["values"][u].as_f64().unwrap();
+            assert!((v - value).abs() < DRAW_TOL_SE * se, "{v} vs {value} ± {se}");
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A draw of a normal(value, SE) prior lies within this many SE (8 draws).
+const DRAW_TOL_SE: f64 = 5.0;

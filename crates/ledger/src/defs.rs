@@ -86,6 +86,11 @@ pub struct PriorDef {
     /// Deliberately not varied: why.
     #[serde(default)]
     pub fixed: Option<String>,
+    /// Draws outside the open interval `(lo, hi)` are drawn again (a
+    /// truncated distribution; set by an identified plant, not by the
+    /// claims files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truncate: Option<(f64, f64)>,
 }
 
 impl PriorDef {

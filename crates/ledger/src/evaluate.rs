@@ -871,7 +871,7 @@ impl Ledger {
                 v
             })
             .collect();
-        json!({
+        let mut out = json!({
             "claims": claims,
             "generator": "neuroctl claims",
             "version": self.spec.version,
@@ -905,7 +905,11 @@ impl Ledger {
             "not_drawn": self.not_drawn.iter().map(|(p, id, keys, kind, why)| json!({
                 "paper": p, "id": id, "keys": keys, "status": kind, "why": why,
             })).collect::<Vec<_>>(),
-        })
+        });
+        if let Some(plant) = &self.spec.plant {
+            out["plant"] = plant.clone();
+        }
+        out
     }
 
     /// The `claims.json` text.
@@ -950,6 +954,7 @@ mod tests {
                 variants: None,
                 choices: None,
                 scope: "paper".into(),
+                truncate: None,
             }],
             rules: vec![],
             candidates: draws.len(),

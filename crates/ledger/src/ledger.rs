@@ -48,6 +48,10 @@ pub struct LedgerSpec {
     /// Only these claims (`--claims`); empty: all.
     #[serde(default)]
     pub only: Vec<String>,
+    /// The identified plant the studies ran on (`--plant`), its provenance
+    /// and priors ([`crate::identified`]); none: the papers' priors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<serde_json::Value>,
 }
 
 /// One run of one variant in one draw.
@@ -772,6 +776,7 @@ pub fn rerun_first(defs: &Definitions, draws: &Draws) -> Result<Option<String>, 
 pub fn spec(defs: &Definitions, paper: &str, samples: usize, seed: u64, quick: bool) -> LedgerSpec {
     LedgerSpec {
         only: Vec::new(),
+        plant: None,
         paper: paper.into(),
         samples,
         seed,

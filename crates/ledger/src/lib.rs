@@ -53,6 +53,7 @@
 pub mod abc;
 pub mod defs;
 pub mod evaluate;
+pub mod identified;
 pub mod ledger;
 pub mod observe;
 pub mod plan;

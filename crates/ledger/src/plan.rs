@@ -57,7 +57,15 @@ pub struct Unknown {
     /// `paper` (one rig for all the paper's studies) or the study's id.
     #[serde(default)]
     pub scope: String,
+    /// A truncated distribution: the open interval its draws lie in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truncate: Option<(f64, f64)>,
 }
+
+/// The most draws a truncated prior makes for one value; a value still
+/// outside its interval after them is kept (the rig's checks then refuse
+/// it and the draw is counted infeasible).
+pub const MAX_TRUNCATION_TRIES: usize = 64;
 
 /// One draw: the value of every unknown and the run seed.
 #[derive(Debug, Clone, PartialEq)]
@@ -152,6 +160,7 @@ fn unknown(p: &PriorDef, scope: &str) -> Result<(Unknown, PriorDist), String> {
             variants: p.variants.clone(),
             choices,
             scope: scope.to_string(),
+            truncate: p.truncate,
         },
         d,
     ))
@@ -237,7 +246,15 @@ pub fn plan_study(
                     }
                     Drawn::Numeric(dist, noms) => {
                         let integer = matches!(noms.first(), Some(Nominal::Scalar { integer: true, .. }));
-                        let x = if integer { dist.draw_integer(&mut rng) } else { dist.draw(&mut rng) };
+                        let mut x = if integer { dist.draw_integer(&mut rng) } else { dist.draw(&mut rng) };
+                        if let Some((lo, hi)) = unknowns[u].truncate {
+                            for _ in 1..MAX_TRUNCATION_TRIES {
+                                if x > lo && x < hi {
+                                    break;
+                                }
+                                x = dist.draw(&mut rng);
+                            }
+                        }
                         for (j, (k, n)) in unknowns[u].keys.iter().zip(noms).enumerate() {
                             let (first, text) = match n {
                                 Nominal::Scalar { value, .. } => {
