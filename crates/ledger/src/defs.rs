@@ -378,6 +378,10 @@ pub struct PriorsFile {
 pub struct PaperDefs {
     /// `a` or `b`.
     pub paper: String,
+    /// Candidates per draw asked for when there is no calibration (none:
+    /// 1): an identified plant keeps the calibration's pool for the
+    /// feasibility rejection ([`crate::identified`]).
+    pub pool: Option<usize>,
     /// The claims file.
     pub claims: ClaimsFile,
     /// The priors file.
@@ -448,7 +452,7 @@ impl Definitions {
             if priors.citation.paper != claims.citation.paper {
                 return Err(err(&pname, "its paper differs from the claims file's"));
             }
-            let d = PaperDefs { paper: claims.citation.paper.clone(), claims, priors };
+            let d = PaperDefs { paper: claims.citation.paper.clone(), pool: None, claims, priors };
             d.check(name)?;
             papers.push(d);
         }

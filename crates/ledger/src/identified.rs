@@ -261,7 +261,9 @@ impl Plant {
             out.papers.iter().filter(|p| p.paper != self.paper).map(|p| p.paper.clone()).collect();
         out.papers.retain(|p| p.paper == self.paper);
         let p = out.papers.first_mut().ok_or_else(|| format!("no claims of paper {}", self.paper))?;
-        p.claims.calibration = None;
+        // Off; its pool stays, the candidates a study's first `--samples`
+        // feasible draws are found among.
+        p.pool = p.claims.calibration.take().map(|c| c.pool);
         for s in &mut p.claims.studies {
             for (k, v) in self.overrides() {
                 let value: toml::Value = format!("x = {v}")
@@ -365,6 +367,8 @@ mod tests {
         assert_eq!(on.papers.len(), 1);
         assert_eq!(on.papers[0].paper, "b");
         assert!(on.papers[0].claims.calibration.is_none(), "the calibration is off");
+        let pool = defs.papers.iter().find(|p| p.paper == "b").unwrap().claims.calibration.as_ref().unwrap().pool;
+        assert_eq!(crate::ledger::candidates(&on.papers[0], 8), pool * 8, "the pool kept for the feasibility");
         let p = &on.papers[0];
         for s in &p.claims.studies {
             let plan = crate::plan::plan_study(p, s, DRAWS, 7, true).unwrap();

@@ -152,9 +152,10 @@ pub struct Draws {
     pub studies: Vec<StudyRecord>,
 }
 
-/// The candidates of a paper: `pool × samples` (pool 1 without a calibration).
+/// The candidates of a paper: `pool × samples` (pool 1 without a
+/// calibration, unless the paper's `pool` says otherwise).
 pub fn candidates(p: &PaperDefs, samples: usize) -> usize {
-    p.claims.calibration.as_ref().map_or(1, |c| c.pool) * samples
+    p.claims.calibration.as_ref().map_or(p.pool.unwrap_or(1), |c| c.pool) * samples
 }
 
 /// One paper's planned studies.
