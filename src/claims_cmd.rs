@@ -357,8 +357,10 @@ pub fn run(a: ClaimsArgs) -> Result<u8, Failure> {
             }
         }
         let (on, skipped) = plant.apply(&defs).map_err(|e| bad_input(anyhow!(e)))?;
-        for line in plant_lines(&plant, &skipped) {
-            say!("{line}");
+        if a.show_run.is_none() {
+            for line in plant_lines(&plant, &skipped) {
+                say!("{line}");
+            }
         }
         provenance = Some(plant.provenance(&skipped));
         defs = on;
