@@ -86,6 +86,11 @@ pub struct PriorDef {
     /// Deliberately not varied: why.
     #[serde(default)]
     pub fixed: Option<String>,
+    /// Draws outside the open interval `(lo, hi)` are drawn again (a
+    /// truncated distribution; set by an identified plant, not by the
+    /// claims files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truncate: Option<(f64, f64)>,
 }
 
 impl PriorDef {
@@ -377,6 +382,10 @@ pub struct PriorsFile {
 pub struct PaperDefs {
     /// `a` or `b`.
     pub paper: String,
+    /// Candidates per draw asked for when there is no calibration (none:
+    /// 1): an identified plant keeps the calibration's pool for the
+    /// feasibility rejection ([`crate::identified`]).
+    pub pool: Option<usize>,
     /// The claims file.
     pub claims: ClaimsFile,
     /// The priors file.
@@ -447,7 +456,7 @@ impl Definitions {
             if priors.citation.paper != claims.citation.paper {
                 return Err(err(&pname, "its paper differs from the claims file's"));
             }
-            let d = PaperDefs { paper: claims.citation.paper.clone(), claims, priors };
+            let d = PaperDefs { paper: claims.citation.paper.clone(), pool: None, claims, priors };
             d.check(name)?;
             papers.push(d);
         }

@@ -48,6 +48,10 @@ pub struct LedgerSpec {
     /// Only these claims (`--claims`); empty: all.
     #[serde(default)]
     pub only: Vec<String>,
+    /// The identified plant the studies ran on (`--plant`), its provenance
+    /// and priors ([`crate::identified`]); none: the papers' priors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<serde_json::Value>,
 }
 
 /// One run of one variant in one draw.
@@ -148,9 +152,10 @@ pub struct Draws {
     pub studies: Vec<StudyRecord>,
 }
 
-/// The candidates of a paper: `pool × samples` (pool 1 without a calibration).
+/// The candidates of a paper: `pool × samples` (pool 1 without a
+/// calibration, unless the paper's `pool` says otherwise).
 pub fn candidates(p: &PaperDefs, samples: usize) -> usize {
-    p.claims.calibration.as_ref().map_or(1, |c| c.pool) * samples
+    p.claims.calibration.as_ref().map_or(p.pool.unwrap_or(1), |c| c.pool) * samples
 }
 
 /// One paper's planned studies.
@@ -780,6 +785,7 @@ pub fn rerun_first(defs: &Definitions, draws: &Draws) -> Result<Option<String>, 
 pub fn spec(defs: &Definitions, paper: &str, samples: usize, seed: u64, quick: bool) -> LedgerSpec {
     LedgerSpec {
         only: Vec::new(),
+        plant: None,
         paper: paper.into(),
         samples,
         seed,
