@@ -641,18 +641,23 @@ impl<R: Real, const K: usize> RrnnSmc<R, K> {
                 }
             };
             if !(scalars_finite && next.is_finite()) {
-                self.rejected = self.rejected.saturating_add(1);
-                self.last.rejected = self.rejected;
-                return (self.last.u, &self.last);
+                return self.reject();
             }
             self.net = next;
             self.phi_norm = self.net.weights_norm_sq().sqrt();
         } else if !scalars_finite {
-            self.rejected = self.rejected.saturating_add(1);
-            self.last.rejected = self.rejected;
-            return (self.last.u, &self.last);
+            return self.reject();
         }
         self.commit(m, filter, h_next, integral, (u, s, e, edot, w_rnn))
+    }
+
+    /// Rejects a sample whose update would put a non-finite value into the
+    /// state: counts it and returns the last command and diagnostics.
+    #[inline(always)]
+    fn reject(&mut self) -> (R, &AxisDiagnostics<R>) {
+        self.rejected = self.rejected.saturating_add(1);
+        self.last.rejected = self.rejected;
+        (self.last.u, &self.last)
     }
 
     /// Commits a sample's state and diagnostics.
@@ -700,9 +705,7 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
             && m.angle_rad.is_finite()
             && m.rate_rad_s.is_none_or(|v| v.is_finite());
         if !finite_in {
-            self.rejected = self.rejected.saturating_add(1);
-            self.last.rejected = self.rejected;
-            return (self.last.u, &self.last);
+            return self.reject();
         }
         if !self.paper {
             return self.update_robust(r, m);
@@ -743,16 +746,12 @@ impl<R: Real, const K: usize> Controller<R> for RrnnSmc<R, K> {
                 theta_prev: pass.theta,
             };
             if !(scalars_finite && next.is_finite()) {
-                self.rejected = self.rejected.saturating_add(1);
-                self.last.rejected = self.rejected;
-                return (self.last.u, &self.last);
+                return self.reject();
             }
             self.net = next;
             self.phi_norm = self.net.weights_norm_sq().sqrt();
         } else if !scalars_finite {
-            self.rejected = self.rejected.saturating_add(1);
-            self.last.rejected = self.rejected;
-            return (self.last.u, &self.last);
+            return self.reject();
         }
         // Commit (the network above).
         self.commit(m, filter, h_next, integral, (u, s, e, edot, w_rnn))
